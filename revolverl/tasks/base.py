@@ -1,0 +1,225 @@
+"""The ``Task`` abstraction: one environment, its named features, end-goal metric and original reward.
+
+A task turns a batch of raw gymnasium transitions (s, a, s', info) into:
+
+* the policy's observation (float32),
+* named reward features, each ``float`` or ``bool`` (what reward programs read),
+* the per-step term of the end-goal metric M, aggregated per episode by
+  :class:`revolverl.envs.EpisodeFitness` (``sum``, ``mean`` or ``last``, times ``scale``),
+* the penalty terms that the ``no_penalty`` variant of the original reward removes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+METRIC_MODES = ("sum", "mean", "last")
+
+
+@dataclass
+class StepBatch:
+    """One batched transition, as numpy arrays with a leading env dim ``E``.
+
+    Attributes:
+        obs_prev: decoded observation features of s, ``[E, n_obs]``.
+        action: actions, ``[E, n_act]`` (continuous) or ``[E]`` (discrete).
+        obs: decoded observation features of s', ``[E, n_obs]``.
+        reward: the env's own reward, ``[E]``.
+        terminated: ``[E]`` bool.
+        truncated: ``[E]`` bool.
+        info: info values after the step, ``{key: [E]}``.
+        info_prev: info values before the step (from reset or the previous step).
+        elapsed: steps taken in the episode, this one included, ``[E]``.
+    """
+
+    obs_prev: np.ndarray
+    action: np.ndarray
+    obs: np.ndarray
+    reward: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    info: dict[str, np.ndarray]
+    info_prev: dict[str, np.ndarray]
+    elapsed: np.ndarray
+
+
+@dataclass
+class Metric:
+    """How the per-step metric terms of an episode make M: ``scale * agg(terms)``."""
+
+    mode: str = "sum"
+    scale: float = 1.0
+    description: str = ""
+
+    def __post_init__(self):
+        if self.mode not in METRIC_MODES:
+            raise ValueError(f"metric mode {self.mode!r}; accepted: {list(METRIC_MODES)}")
+
+
+@dataclass
+class Task:
+    """An environment of the paper, with what RevolveRL needs to know about it.
+
+    Subclasses fill in the observation decoding, info reading and metric terms;
+    the base class assembles the feature mapping from them.
+
+    Attributes:
+        name: registry name (``conf/env/<name>.yaml``).
+        env_id: gymnasium id, or a callable returning a gymnasium env.
+        max_episode_steps: the time limit the task is trained and scored with.
+        metric: how the end-goal metric M is aggregated.
+        env_kwargs: keyword arguments of ``gym.make``.
+        prev_features: also expose the observation features of s as ``prev_<name>``.
+        options: task-specific switches (e.g. ``contact_forces`` for the large derived blocks).
+    """
+
+    name: str
+    env_id: str | Callable[..., gym.Env]
+    max_episode_steps: int
+    metric: Metric
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    prev_features: bool = False
+    options: dict[str, Any] = field(default_factory=dict)
+    description: str = ""
+
+    # ----- environment -----
+    def make_gym_env(self, **kwargs: Any) -> gym.Env:
+        """One gymnasium env of this task, with its time limit."""
+        kw = {**self.env_kwargs, **kwargs}
+        if callable(self.env_id):
+            env = self.env_id(**kw)
+            return gym.wrappers.TimeLimit(env, self.max_episode_steps)
+        return gym.make(self.env_id, max_episode_steps=self.max_episode_steps, **kw)
+
+    # ----- what subclasses define -----
+    @property
+    def obs_names(self) -> list[str]:
+        """Names of the decoded observation features (columns of :meth:`decode`)."""
+        raise NotImplementedError
+
+    @property
+    def bool_obs(self) -> frozenset[str]:
+        """Decoded observation features that are bools."""
+        return frozenset()
+
+    @property
+    def action_names(self) -> list[str]:
+        """Names of the action features (``ctrl_i`` for continuous, ``action_<name>`` for discrete)."""
+        raise NotImplementedError
+
+    @property
+    def info_features(self) -> dict[str, type]:
+        """Env-computed quantities a reward may use, as produced by :meth:`info_values`."""
+        return {}
+
+    @property
+    def info_keys(self) -> list[str]:
+        """Info entries (plus ``read_extra`` values) the env must collect every step."""
+        return []
+
+    @property
+    def discrete_actions(self) -> int:
+        """Number of discrete actions, or 0 for a continuous action space."""
+        return 0
+
+    @property
+    def obs_dim(self) -> int:
+        """Size of the policy observation."""
+        raise NotImplementedError
+
+    def encode(self, raw: list) -> np.ndarray:
+        """Raw gymnasium observations of E envs to the float32 policy input ``[E, obs_dim]``."""
+        return np.asarray(raw, dtype=np.float32).reshape(len(raw), -1)
+
+    def decode(self, raw: list) -> np.ndarray:
+        """Raw gymnasium observations of E envs to the decoded features ``[E, n_obs]`` (float64)."""
+        return np.asarray(raw, dtype=np.float64).reshape(len(raw), -1)[:, : len(self.obs_names)]
+
+    def read_extra(self, env: gym.Env) -> dict[str, float]:
+        """Values read off the env itself after a step (e.g. ``is_healthy``)."""
+        return {}
+
+    def info_values(self, b: StepBatch) -> dict[str, np.ndarray]:
+        """The :attr:`info_features` for a batch."""
+        return {}
+
+    def metric_term(self, b: StepBatch) -> np.ndarray:
+        """Per-step term of M, ``[E]``."""
+        raise NotImplementedError
+
+    def penalty(self, b: StepBatch) -> np.ndarray:
+        """Penalty costs (>= 0) inside the original reward that ``no_penalty`` adds back, ``[E]``."""
+        return np.zeros(len(b.reward))
+
+    @property
+    def has_penalty(self) -> bool:
+        """Whether the original reward has penalty terms (``no_penalty`` differs from ``original``)."""
+        return False
+
+    # ----- assembled from the above -----
+    @property
+    def features(self) -> dict[str, type]:
+        """Feature schema, name to ``float``/``bool``: what ``make_pset`` and ``RewardProgram`` take."""
+        out: dict[str, type] = {}
+        for name in self.obs_names:
+            out[name] = bool if name in self.bool_obs else float
+        if self.prev_features:
+            for name in self.obs_names:
+                out[f"prev_{name}"] = bool if name in self.bool_obs else float
+        for name in self.action_names:
+            out[name] = bool if self.discrete_actions else float
+        out.update(self.info_features)
+        return out
+
+    def step_features(self, b: StepBatch) -> dict[str, np.ndarray]:
+        """Named feature arrays ``[E]`` for a batch of transitions."""
+        out: dict[str, np.ndarray] = {}
+        for j, name in enumerate(self.obs_names):
+            out[name] = b.obs[:, j] != 0 if name in self.bool_obs else b.obs[:, j]
+        if self.prev_features:
+            for j, name in enumerate(self.obs_names):
+                out[f"prev_{name}"] = b.obs_prev[:, j] != 0 if name in self.bool_obs else b.obs_prev[:, j]
+        if self.discrete_actions:
+            for k, name in enumerate(self.action_names):
+                out[name] = b.action == k
+        else:
+            for k, name in enumerate(self.action_names):
+                out[name] = b.action[:, k]
+        out.update(self.info_values(b))
+        return out
+
+
+_REGISTRY: dict[str, Callable[[], Task]] = {}
+
+
+def register(name: str) -> Callable:
+    """Decorator registering a task factory under ``name``."""
+
+    def deco(factory: Callable[..., Task]) -> Callable[..., Task]:
+        if name in _REGISTRY:
+            raise ValueError(f"task {name!r} is registered twice")
+        _REGISTRY[name] = factory
+        return factory
+
+    return deco
+
+
+def get(name: str, **options: Any) -> Task:
+    """The task registered under ``name``; ``options`` go to its factory.
+
+    Raises:
+        ValueError: unknown name (the message lists the accepted ones).
+    """
+    if name not in _REGISTRY:
+        raise ValueError(f"unknown env {name!r}; accepted: {names()}")
+    return _REGISTRY[name](**options)
+
+
+def names() -> list[str]:
+    """Registered task names, sorted."""
+    return sorted(_REGISTRY)

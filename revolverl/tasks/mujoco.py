@@ -1,0 +1,272 @@
+"""The paper's eight MuJoCo v5 tasks.
+
+Observation features are named after the model's joints, as in gymnasium's
+documentation: a hinge or slide joint ``j`` gives ``j`` (its position) and
+``j_vel``; a free joint on body ``b`` gives ``z_b``, ``qw_b`` … ``qz_b`` and
+``vx_b`` … ``wz_b`` (the x, y positions the observation leaves out are not
+features). Actions are ``ctrl_0`` … ``ctrl_{n-1}``. Env-computed quantities:
+``x_velocity`` (and ``y_velocity``), ``ctrl_cost``, ``contact_cost``,
+``is_healthy`` and ``healthy_reward`` where the env has them. The large derived
+blocks (contact forces; Humanoid's inertia, com velocities, actuator forces)
+are features only with ``derived_blocks=True``.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+import numpy as np
+
+from revolverl.tasks.base import Metric, StepBatch, Task, register
+
+# mjtJoint: free=0, ball=1, slide=2, hinge=3
+_FREE = 0
+
+
+@functools.lru_cache(maxsize=None)
+def _model_layout(env_id: str) -> tuple[tuple[str, ...], tuple[str, ...], int]:
+    """(qpos names, qvel names, action size) from the env's MuJoCo model."""
+    env = gym.make(env_id)
+    model = env.unwrapped.model
+    qpos: list[str] = []
+    qvel: list[str] = []
+    for j in range(model.njnt):
+        jname = model.joint(j).name
+        if model.jnt_type[j] == _FREE:
+            body = model.body(model.jnt_bodyid[j]).name
+            qpos += [f"{c}_{body}" for c in ("x", "y", "z", "qw", "qx", "qy", "qz")]
+            qvel += [f"{c}_{body}" for c in ("vx", "vy", "vz", "wx", "wy", "wz")]
+        else:
+            qpos.append(jname)
+            qvel.append(f"{jname}_vel")
+    n_act = env.action_space.shape[0]
+    env.close()
+    return tuple(qpos), tuple(qvel), n_act
+
+
+@dataclass
+class MujocoTask(Task):
+    """A MuJoCo v5 task whose observation starts with ``qpos[excluded:]`` then ``qvel``.
+
+    Attributes:
+        excluded: leading qpos entries the observation leaves out (x, or x and y).
+        info_map: feature name -> (info key, sign) for env-computed quantities.
+        healthy: whether the env has ``is_healthy``.
+        penalty_keys: info keys of the (negative) penalty terms of the reward.
+        blocks: derived observation blocks after qpos/qvel, ``(name, size)``.
+        derived_blocks: expose those blocks as features.
+    """
+
+    excluded: int = 1
+    info_map: dict[str, tuple[str, float]] = field(default_factory=dict)
+    healthy: bool = False
+    penalty_keys: tuple[str, ...] = ()
+    blocks: tuple[tuple[str, int], ...] = ()
+    derived_blocks: bool = False
+    metric_kind: str = "forward"
+
+    @property
+    def _layout(self):
+        return _model_layout(self.env_id)
+
+    @property
+    def obs_names(self) -> list[str]:
+        qpos, qvel, _ = self._layout
+        names = list(qpos[self.excluded :]) + list(qvel)
+        if self.derived_blocks:
+            for block, size in self.blocks:
+                names += [f"{block}_{i}" for i in range(size)]
+        return names
+
+    @property
+    def action_names(self) -> list[str]:
+        return [f"ctrl_{i}" for i in range(self._layout[2])]
+
+    @property
+    def obs_dim(self) -> int:
+        qpos, qvel, _ = self._layout
+        return len(qpos) - self.excluded + len(qvel) + sum(s for _, s in self.blocks)
+
+    @property
+    def info_features(self) -> dict[str, type]:
+        out = {name: float for name in self.info_map}
+        if self.healthy:
+            out["is_healthy"] = bool
+        return out
+
+    @property
+    def info_keys(self) -> list[str]:
+        keys = {key for key, _ in self.info_map.values()} | set(self.penalty_keys)
+        if self.metric_kind == "forward":
+            keys.add("x_position")
+        if self.healthy:
+            keys.add("is_healthy")
+        return sorted(keys)
+
+    def read_extra(self, env: gym.Env) -> dict[str, float]:
+        return {"is_healthy": float(env.unwrapped.is_healthy)} if self.healthy else {}
+
+    def info_values(self, b: StepBatch) -> dict[str, np.ndarray]:
+        out = {name: sign * b.info[key] for name, (key, sign) in self.info_map.items()}
+        if self.healthy:
+            out["is_healthy"] = b.info["is_healthy"] != 0
+        return out
+
+    def metric_term(self, b: StepBatch) -> np.ndarray:
+        if self.metric_kind == "forward":  # summed: final x minus initial x
+            return b.info["x_position"] - b.info_prev["x_position"]
+        if self.metric_kind == "torso_height":  # averaged: mean z of the torso
+            return b.obs[:, self.obs_names.index("z_torso")]
+        raise AssertionError(self.metric_kind)
+
+    def penalty(self, b: StepBatch) -> np.ndarray:
+        return -sum((b.info[k] for k in self.penalty_keys), np.zeros(len(b.reward)))
+
+    @property
+    def has_penalty(self) -> bool:
+        return bool(self.penalty_keys)
+
+
+_FORWARD = Metric("sum", 1.0, "distance travelled forward: final x minus initial x of the body")
+
+
+def _forward(name, env_id, excluded, info_map, healthy, penalty_keys, blocks=(), **options):
+    return MujocoTask(
+        name=name,
+        env_id=env_id,
+        max_episode_steps=1000,
+        metric=_FORWARD,
+        excluded=excluded,
+        info_map=info_map,
+        healthy=healthy,
+        penalty_keys=penalty_keys,
+        blocks=blocks,
+        **options,
+    )
+
+
+_CTRL = {"ctrl_cost": ("reward_ctrl", -1.0)}
+
+
+@register("ant")
+def ant(derived_blocks: bool = False, **kw) -> Task:
+    info = {"x_velocity": ("x_velocity", 1.0), "y_velocity": ("y_velocity", 1.0), **_CTRL}
+    info["contact_cost"] = ("reward_contact", -1.0)
+    info["healthy_reward"] = ("reward_survive", 1.0)
+    return _forward(
+        "ant", "Ant-v5", 2, info, True, ("reward_ctrl", "reward_contact"), (("cfrc_ext", 78),),
+        derived_blocks=derived_blocks, **kw,
+    )  # fmt: skip
+
+
+@register("half_cheetah")
+def half_cheetah(**kw) -> Task:
+    return _forward("half_cheetah", "HalfCheetah-v5", 1, {"x_velocity": ("x_velocity", 1.0), **_CTRL}, False,
+                    ("reward_ctrl",), **kw)  # fmt: skip
+
+
+@register("hopper")
+def hopper(**kw) -> Task:
+    info = {"x_velocity": ("x_velocity", 1.0), **_CTRL, "healthy_reward": ("reward_survive", 1.0)}
+    return _forward("hopper", "Hopper-v5", 1, info, True, ("reward_ctrl",), **kw)
+
+
+@register("swimmer")
+def swimmer(**kw) -> Task:
+    info = {"x_velocity": ("x_velocity", 1.0), "y_velocity": ("y_velocity", 1.0), **_CTRL}
+    return _forward("swimmer", "Swimmer-v5", 2, info, False, ("reward_ctrl",), **kw)
+
+
+_HUMANOID_BLOCKS = (("cinert", 130), ("cvel", 78), ("qfrc_actuator", 17), ("cfrc_ext", 78))
+
+
+@register("humanoid")
+def humanoid(derived_blocks: bool = False, **kw) -> Task:
+    info = {"x_velocity": ("x_velocity", 1.0), "y_velocity": ("y_velocity", 1.0), **_CTRL}
+    info["contact_cost"] = ("reward_contact", -1.0)
+    info["healthy_reward"] = ("reward_survive", 1.0)
+    return _forward("humanoid", "Humanoid-v5", 2, info, True, ("reward_ctrl", "reward_contact"), _HUMANOID_BLOCKS,
+                    derived_blocks=derived_blocks, **kw)  # fmt: skip
+
+
+@register("humanoid_standup")
+def humanoid_standup(derived_blocks: bool = False, **kw) -> Task:
+    info = {
+        "uph_reward": ("reward_linup", 1.0),
+        "ctrl_cost": ("reward_quadctrl", -1.0),
+        "impact_cost": ("reward_impact", -1.0),
+    }
+    return MujocoTask(
+        name="humanoid_standup",
+        env_id="HumanoidStandup-v5",
+        max_episode_steps=1000,
+        metric=Metric("mean", 1.0, "mean torso height z over the episode"),
+        excluded=2,
+        info_map=info,
+        penalty_keys=("reward_quadctrl", "reward_impact"),
+        blocks=_HUMANOID_BLOCKS,
+        derived_blocks=derived_blocks,
+        metric_kind="torso_height",
+        **kw,
+    )
+
+
+@dataclass
+class PendulumTask(MujocoTask):
+    """Inverted (double) pendulum: M is the pole's (tip's) uprightness averaged over the time limit."""
+
+    double: bool = False
+
+    @property
+    def obs_names(self) -> list[str]:
+        if not self.double:
+            return super().obs_names
+        # v5 observation: cart x, sin(angles), cos(angles), clipped velocities, constraint force
+        return ["slider", "sin_hinge", "sin_hinge2", "cos_hinge", "cos_hinge2", "slider_vel", "hinge_vel",
+                "hinge2_vel", "constraint_force"]  # fmt: skip
+
+    @property
+    def obs_dim(self) -> int:
+        return 9 if self.double else 4
+
+    def metric_term(self, b: StepBatch) -> np.ndarray:
+        if not self.double:  # cos of the pole angle: 1 upright
+            return np.cos(b.obs[:, 1])
+        s1, s2, c1, c2 = b.obs[:, 1], b.obs[:, 2], b.obs[:, 3], b.obs[:, 4]
+        return (c1 + (c1 * c2 - s1 * s2)) / 2.0  # tip height over its height when upright
+
+
+@register("inverted_pendulum")
+def inverted_pendulum(**kw) -> Task:
+    return PendulumTask(
+        name="inverted_pendulum",
+        env_id="InvertedPendulum-v5",
+        max_episode_steps=1000,
+        metric=Metric("sum", 1e-3, "pole uprightness cos(angle) averaged over 1000 steps (0 after a fall)"),
+        excluded=0,
+        info_map={"healthy_reward": ("reward_survive", 1.0)},
+        metric_kind="pendulum",
+        **kw,
+    )
+
+
+@register("inverted_double_pendulum")
+def inverted_double_pendulum(**kw) -> Task:
+    info = {
+        "healthy_reward": ("reward_survive", 1.0),
+        "distance_penalty": ("distance_penalty", 1.0),
+        "velocity_penalty": ("velocity_penalty", 1.0),
+    }
+    return PendulumTask(
+        name="inverted_double_pendulum",
+        env_id="InvertedDoublePendulum-v5",
+        max_episode_steps=1000,
+        metric=Metric("sum", 1e-3, "tip height over its upright height, averaged over 1000 steps (0 after a fall)"),
+        excluded=0,
+        info_map=info,
+        double=True,
+        metric_kind="pendulum",
+        **kw,
+    )

@@ -1,0 +1,120 @@
+"""Taxi-v4 and Blackjack-v1 (gymnasium toy text)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from revolverl.tasks.base import Metric, StepBatch, Task, register
+
+
+@dataclass
+class TaxiTask(Task):
+    """Taxi: M is the steps left (time limit minus steps used) on delivery, 0 otherwise.
+
+    Observation features are the decoded state; the policy sees a one-hot of the 500 states.
+    ``passenger_loc`` 4 means the passenger is in the taxi (also the bool ``passenger_in_taxi``).
+    """
+
+    @property
+    def obs_names(self) -> list[str]:
+        return ["taxi_row", "taxi_col", "passenger_loc", "destination", "passenger_in_taxi"]
+
+    @property
+    def bool_obs(self) -> frozenset[str]:
+        return frozenset({"passenger_in_taxi"})
+
+    @property
+    def action_names(self) -> list[str]:
+        return [f"action_{a}" for a in ("south", "north", "east", "west", "pickup", "dropoff")]
+
+    @property
+    def discrete_actions(self) -> int:
+        return 6
+
+    @property
+    def obs_dim(self) -> int:
+        return 500
+
+    def encode(self, raw: list) -> np.ndarray:
+        out = np.zeros((len(raw), 500), dtype=np.float32)
+        out[np.arange(len(raw)), np.asarray(raw, dtype=np.int64)] = 1.0
+        return out
+
+    def decode(self, raw: list) -> np.ndarray:
+        s = np.asarray(raw, dtype=np.int64)
+        # gymnasium's encoding: ((taxi_row * 5 + taxi_col) * 5 + passenger_loc) * 4 + destination
+        dest, s = s % 4, s // 4
+        pas, s = s % 5, s // 5
+        col, row = s % 5, s // 5
+        return np.stack([row, col, pas, dest, pas == 4], axis=1).astype(np.float64)
+
+    def metric_term(self, b: StepBatch) -> np.ndarray:
+        # Taxi terminates only on a successful drop-off
+        return np.where(b.terminated, self.max_episode_steps - b.elapsed, 0).astype(np.float64)
+
+
+@register("taxi")
+def taxi(**kw) -> Task:
+    kw.setdefault("prev_features", True)
+    return TaxiTask(
+        name="taxi",
+        env_id="Taxi-v4",
+        max_episode_steps=200,
+        metric=Metric("last", 1.0, "time limit minus steps used when the passenger is delivered, else 0"),
+        **kw,
+    )
+
+
+@dataclass
+class BlackjackTask(Task):
+    """Blackjack: M is +1 for a win, -1 for a loss, 0 for a draw (the final reward of a hand)."""
+
+    @property
+    def obs_names(self) -> list[str]:
+        return ["player_sum", "dealer_card", "usable_ace"]
+
+    @property
+    def bool_obs(self) -> frozenset[str]:
+        return frozenset({"usable_ace"})
+
+    @property
+    def action_names(self) -> list[str]:
+        return ["action_stick", "action_hit"]
+
+    @property
+    def discrete_actions(self) -> int:
+        return 2
+
+    @property
+    def obs_dim(self) -> int:
+        return 32 + 11 + 2
+
+    def encode(self, raw: list) -> np.ndarray:
+        # one-hot of each part of the Tuple(Discrete(32), Discrete(11), Discrete(2)) observation
+        s = np.asarray(raw, dtype=np.int64).reshape(len(raw), 3)
+        out = np.zeros((len(raw), 45), dtype=np.float32)
+        rows = np.arange(len(raw))
+        out[rows, s[:, 0]] = 1.0
+        out[rows, 32 + s[:, 1]] = 1.0
+        out[rows, 43 + s[:, 2]] = 1.0
+        return out
+
+    def decode(self, raw: list) -> np.ndarray:
+        return np.asarray(raw, dtype=np.float64).reshape(len(raw), 3)
+
+    def metric_term(self, b: StepBatch) -> np.ndarray:
+        return np.sign(b.reward).astype(np.float64)
+
+
+@register("blackjack")
+def blackjack(**kw) -> Task:
+    kw.setdefault("prev_features", True)
+    return BlackjackTask(
+        name="blackjack",
+        env_id="Blackjack-v1",
+        max_episode_steps=100,  # a hand ends long before; the env has no limit of its own
+        metric=Metric("last", 1.0, "+1 win, -1 loss, 0 draw"),
+        **kw,
+    )
