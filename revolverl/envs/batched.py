@@ -1,0 +1,156 @@
+"""``TaskEnv``: several gymnasium envs of one task stepped together as one batched TorchRL env.
+
+Resets are explicit (TorchRL's ``_reset`` mask), so there is no fake reset
+step at episode ends (the trap of gymnasium's NEXT_STEP autoreset), and the
+env can read what the task needs off every sub-env: info entries, reset info
+(the initial x position of forward tasks), and properties such as
+``is_healthy``. Besides the policy ``observation`` it writes the task's named
+reward ``features`` (of s, a, s'), the per-step ``metric_term`` of the
+end-goal metric and the ``reward_penalty`` that ``no_penalty`` adds back.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from revolverl.tasks.base import StepBatch, Task
+
+
+def feature_spec(task: Task, batch: tuple[int, ...]) -> Composite:
+    """Spec of the ``features`` entry: float32 or bool, one value per env."""
+    specs = {
+        name: Categorical(2, shape=batch, dtype=torch.bool) if typ is bool else Unbounded(batch, dtype=torch.float32)
+        for name, typ in task.features.items()
+    }
+    return Composite(specs, shape=batch)
+
+
+class TaskEnv(EnvBase):
+    """``num_envs`` gymnasium envs of ``task`` in this process, batch size ``[num_envs]``.
+
+    Args:
+        task: the task.
+        num_envs: sub-envs stepped together.
+        seed: sub-env ``i`` is seeded with ``seed + i`` at its first reset.
+        device: device of the output tensors.
+    """
+
+    def __init__(self, task: Task, num_envs: int = 1, seed: int = 0, device: str | torch.device = "cpu"):
+        if num_envs < 1:
+            raise ValueError(f"num_envs={num_envs}: need at least 1")
+        super().__init__(device=device, batch_size=torch.Size([num_envs]))
+        self.task = task
+        self.num_envs = num_envs
+        self.envs = [task.make_gym_env() for _ in range(num_envs)]
+        self._seed = seed
+        self._needs_seed = np.ones(num_envs, dtype=bool)
+        self._raw = [None] * num_envs
+        n_obs = len(task.obs_names)
+        self._obs = np.zeros((num_envs, n_obs))
+        self._info = {k: np.zeros(num_envs) for k in task.info_keys}
+        self._elapsed = np.zeros(num_envs, dtype=np.int64)
+        self._make_specs()
+
+    def _make_specs(self) -> None:
+        e = (self.num_envs,)
+        task = self.task
+        self.observation_spec = Composite(
+            observation=Unbounded((*e, task.obs_dim), dtype=torch.float32),
+            features=feature_spec(task, e),
+            metric_term=Unbounded((*e, 1), dtype=torch.float64),
+            reward_penalty=Unbounded((*e, 1), dtype=torch.float32),
+            shape=e,
+        )
+        if task.discrete_actions:
+            self.action_spec = Categorical(task.discrete_actions, shape=e, dtype=torch.int64)
+        else:
+            space = self.envs[0].action_space
+            low = torch.as_tensor(space.low, dtype=torch.float32).expand(*e, -1)
+            high = torch.as_tensor(space.high, dtype=torch.float32).expand(*e, -1)
+            self.action_spec = Bounded(low, high, shape=(*e, space.shape[0]), dtype=torch.float32)
+        self.reward_spec = Unbounded((*e, 1), dtype=torch.float32)
+        self.done_spec = Composite(
+            done=Categorical(2, (*e, 1), dtype=torch.bool),
+            terminated=Categorical(2, (*e, 1), dtype=torch.bool),
+            truncated=Categorical(2, (*e, 1), dtype=torch.bool),
+            shape=e,
+        )
+
+    def _set_seed(self, seed: int | None) -> None:
+        self._seed = 0 if seed is None else int(seed)
+        self._needs_seed[:] = True
+
+    def _read_info(self, i: int, info: dict) -> None:
+        extra = self.task.read_extra(self.envs[i])
+        for k, arr in self._info.items():
+            arr[i] = float(info.get(k, extra.get(k, 0.0)))
+
+    def _output(self, b: StepBatch, reward, terminated, truncated) -> TensorDictBase:
+        task, e = self.task, self.batch_size
+        feats = {
+            k: torch.as_tensor(v, dtype=torch.bool if v.dtype == bool else torch.float32)
+            for k, v in task.step_features(b).items()
+        }
+        out = TensorDict(
+            {
+                "observation": torch.from_numpy(task.encode(self._raw)),
+                "features": TensorDict(feats, batch_size=e),
+                "metric_term": torch.as_tensor(task.metric_term(b), dtype=torch.float64).unsqueeze(-1),
+                "reward_penalty": torch.as_tensor(task.penalty(b), dtype=torch.float32).unsqueeze(-1),
+                "reward": torch.as_tensor(reward, dtype=torch.float32).unsqueeze(-1),
+                "done": torch.as_tensor(terminated | truncated).unsqueeze(-1),
+                "terminated": torch.as_tensor(terminated).unsqueeze(-1),
+                "truncated": torch.as_tensor(truncated).unsqueeze(-1),
+            },
+            batch_size=e,
+        )
+        return out.to(self.device) if self.device != torch.device("cpu") else out
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        mask = None
+        if tensordict is not None and "_reset" in tensordict.keys():
+            mask = tensordict.get("_reset").reshape(self.num_envs).cpu().numpy()
+        idx = range(self.num_envs) if mask is None else np.flatnonzero(mask)
+        for i in idx:
+            seed = self._seed + i if self._needs_seed[i] else None
+            self._needs_seed[i] = False
+            raw, info = self.envs[i].reset(seed=seed)
+            self._raw[i] = raw
+            self._read_info(i, info)
+            self._elapsed[i] = 0
+        self._obs = self.task.decode(self._raw)
+        n = self.num_envs
+        zeros = np.zeros(n)
+        action = np.zeros(n, dtype=np.int64) if self.task.discrete_actions else np.zeros((n, self.action_spec.shape[-1]))
+        b = StepBatch(self._obs, action, self._obs, zeros, zeros > 0, zeros > 0, self._info, self._info, self._elapsed)
+        out = self._output(b, zeros, zeros > 0, zeros > 0)
+        out["metric_term"].zero_()
+        out["reward_penalty"].zero_()
+        return out.exclude("reward")
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        action = tensordict.get("action").cpu().numpy()
+        n = self.num_envs
+        rewards = np.zeros(n)
+        terminated = np.zeros(n, dtype=bool)
+        truncated = np.zeros(n, dtype=bool)
+        info_prev = {k: v.copy() for k, v in self._info.items()}
+        obs_prev = self._obs
+        for i, env in enumerate(self.envs):
+            raw, r, te, tr, info = env.step(action[i])
+            self._raw[i] = raw
+            rewards[i], terminated[i], truncated[i] = r, te, tr
+            self._read_info(i, info)
+        self._elapsed += 1
+        self._obs = self.task.decode(self._raw)
+        b = StepBatch(obs_prev, action, self._obs, rewards, terminated, truncated, self._info, info_prev, self._elapsed)
+        return self._output(b, rewards, terminated, truncated)
+
+    def close(self, *, raise_if_closed: bool = True) -> None:
+        for env in self.envs:
+            env.close()
+        super().close(raise_if_closed=raise_if_closed)

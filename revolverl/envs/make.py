@@ -1,0 +1,84 @@
+"""Build the TorchRL env of a task with its reward, metric and return tracking."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+from torchrl.envs import ParallelEnv, TransformedEnv
+from torchrl.envs.transforms import Compose
+
+from revolverl.envs.batched import TaskEnv
+from revolverl.envs.transforms import EpisodeFitness, EpisodeStat, EvolvedReward, RewardSpec
+from revolverl.gp.program import RewardProgram
+from revolverl.tasks.base import Task
+
+REWARD_SPEC_HELP = "original, no_penalty, expr:<prefix expression>, file:<reward json>"
+
+
+def parse_reward(spec: str | RewardSpec | RewardProgram, task: Task) -> RewardSpec:
+    """Turn a reward spec (``original``, ``no_penalty``, ``expr:...``, ``file:...``) into a :class:`RewardSpec`.
+
+    Raises:
+        ValueError: unknown spec, bad expression, or a missing/corrupt file.
+    """
+    if isinstance(spec, RewardSpec):
+        return spec
+    if isinstance(spec, RewardProgram):
+        return RewardSpec("program", spec)
+    if not isinstance(spec, str):
+        raise ValueError(f"unknown reward spec {spec!r}; accepted: {REWARD_SPEC_HELP}")
+    if spec in ("original", "no_penalty"):
+        return RewardSpec(spec)
+    if spec.startswith("expr:"):
+        return RewardSpec("program", RewardProgram.from_string(spec[len("expr:") :], task.features))
+    if spec.startswith("file:"):
+        program = RewardProgram.load(Path(spec[len("file:") :]).expanduser())
+        return RewardSpec("program", program)
+    raise ValueError(f"unknown reward spec {spec!r}; accepted: {REWARD_SPEC_HELP}")
+
+
+def _base_env(task: Task, num_envs: int, seed: int, device: str) -> TaskEnv:
+    return TaskEnv(task, num_envs=num_envs, seed=seed, device=device)
+
+
+def make_env(
+    task: Task,
+    reward: str | RewardSpec | RewardProgram = "original",
+    num_envs: int = 1,
+    seed: int = 0,
+    num_workers: int = 1,
+    device: str | torch.device = "cpu",
+) -> TransformedEnv:
+    """The training/evaluation env of a task.
+
+    Args:
+        task: the task.
+        reward: the reward to train on (see :func:`parse_reward`).
+        num_envs: sub-envs per process, stepped as one batch.
+        seed: base seed (worker ``w`` uses ``seed + w * num_envs``).
+        num_workers: processes (a TorchRL ``ParallelEnv`` when > 1).
+        device: device of the output tensors.
+
+    Returns:
+        A ``TransformedEnv`` that writes ``reward`` (the chosen reward), ``original_reward``,
+        ``episode_fitness`` (M), ``episode_return`` and ``episode_original_return``.
+    """
+    spec = parse_reward(reward, task)
+    if num_workers > 1:
+        from functools import partial
+
+        base = ParallelEnv(
+            num_workers,
+            [partial(_base_env, task, num_envs, seed + w * num_envs, "cpu") for w in range(num_workers)],
+            device=device,
+        )
+    else:
+        base = _base_env(task, num_envs, seed, device)
+    transforms = Compose(
+        EvolvedReward(spec, task),
+        EpisodeFitness(task.metric),
+        EpisodeStat("reward", "episode_return"),
+        EpisodeStat("original_reward", "episode_original_return"),
+    )
+    return TransformedEnv(base, transforms)

@@ -1,0 +1,136 @@
+"""TorchRL transforms: the evolved reward and the per-episode end-goal metric.
+
+``EvolvedReward`` replaces the env's reward with a :class:`RewardProgram`
+computed on the batched ``features`` (or with the original reward, or the
+original without its penalty terms), keeping the env's own reward as
+``original_reward``. ``EpisodeStat`` accumulates a per-step value over each
+episode (``sum``, ``mean`` or ``last``); ``EpisodeFitness`` is the one for the
+end-goal metric M. Put these before any observation normalisation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.data import Composite, Unbounded
+from torchrl.envs.transforms import Transform
+
+from revolverl.gp.program import RewardProgram
+from revolverl.tasks.base import METRIC_MODES, Metric, Task
+
+REWARD_KINDS = ("original", "no_penalty", "program")
+
+
+@dataclass
+class RewardSpec:
+    """Which reward a policy trains on: ``original``, ``no_penalty`` or a ``program``."""
+
+    kind: str
+    program: RewardProgram | None = None
+
+    def __post_init__(self):
+        if self.kind not in REWARD_KINDS:
+            raise ValueError(f"reward kind {self.kind!r}; accepted: {list(REWARD_KINDS)}")
+        if (self.kind == "program") != (self.program is not None):
+            raise ValueError("a 'program' reward needs a RewardProgram, and only it")
+
+    def __str__(self) -> str:
+        return str(self.program) if self.program is not None else self.kind
+
+
+class EvolvedReward(Transform):
+    """Write ``reward`` (float32 ``[*B, 1]``) from a reward spec; keep the env's as ``original_reward``.
+
+    Args:
+        reward: the reward to train on.
+        task: the task (for the feature check and ``no_penalty``).
+    """
+
+    def __init__(self, reward: RewardSpec, task: Task):
+        super().__init__(in_keys=[], out_keys=[])
+        if reward.kind == "no_penalty" and not task.has_penalty:
+            raise ValueError(f"reward 'no_penalty' is not defined for env {task.name!r}: its reward has no penalty terms")
+        if reward.program is not None:
+            unknown = set(reward.program.features) - set(task.features)
+            if unknown:
+                raise ValueError(f"the reward program uses features {sorted(unknown)} that env {task.name!r} lacks")
+        self.reward = reward
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        tensordict_reset.set("original_reward", torch.zeros(*tensordict_reset.batch_size, 1))
+        return tensordict_reset
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        original = next_tensordict.get("reward")
+        next_tensordict.set("original_reward", original)
+        if self.reward.kind == "no_penalty":
+            next_tensordict.set("reward", original + next_tensordict.get("reward_penalty"))
+        elif self.reward.kind == "program":
+            feats = next_tensordict.get("features")
+            prog = self.reward.program
+            values = {k: feats.get(k) for k in prog.used_features}
+            r = prog(values, batch_shape=next_tensordict.batch_size)
+            next_tensordict.set("reward", r.unsqueeze(-1).to(original.device))
+        return next_tensordict
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        observation_spec["original_reward"] = Unbounded(
+            (*observation_spec.shape, 1), dtype=torch.float32, device=observation_spec.device
+        )
+        return observation_spec
+
+
+class EpisodeStat(Transform):
+    """Accumulate ``in_key`` over each episode into ``out_key`` (the running value; final at ``done``).
+
+    Args:
+        in_key: per-step value ``[*B, 1]``.
+        out_key: where the episode value is written.
+        mode: ``sum``, ``mean`` or ``last``.
+        scale: factor applied to the aggregate.
+    """
+
+    def __init__(self, in_key: str, out_key: str, mode: str = "sum", scale: float = 1.0):
+        if mode not in METRIC_MODES:
+            raise ValueError(f"mode {mode!r}; accepted: {list(METRIC_MODES)}")
+        super().__init__(in_keys=[in_key], out_keys=[out_key])
+        self.mode, self.scale = mode, scale
+        self._acc, self._count = f"_{out_key}_acc", f"_{out_key}_count"
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        shape = (*tensordict_reset.batch_size, 1)
+        reset = tensordict.get("_reset", None) if tensordict is not None else None
+        for key in (self._acc, self._count, self.out_keys[0]):
+            old = tensordict.get(key, None) if tensordict is not None else None
+            zero = torch.zeros(shape, dtype=torch.float64, device=tensordict_reset.device)
+            if old is None or reset is None:
+                tensordict_reset.set(key, zero)
+            else:
+                tensordict_reset.set(key, torch.where(reset.reshape(shape), zero, old))
+        return tensordict_reset
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        value = next_tensordict.get(self.in_keys[0]).to(torch.float64)
+        acc = tensordict.get(self._acc, torch.zeros_like(value))
+        count = tensordict.get(self._count, torch.zeros_like(value)) + 1
+        acc = value if self.mode == "last" else acc + value
+        out = acc / count if self.mode == "mean" else acc
+        next_tensordict.set(self._acc, acc)
+        next_tensordict.set(self._count, count)
+        next_tensordict.set(self.out_keys[0], out * self.scale)
+        return next_tensordict
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        shape = (*observation_spec.shape, 1)
+        for key in (self._acc, self._count, self.out_keys[0]):
+            observation_spec[key] = Unbounded(shape, dtype=torch.float64, device=observation_spec.device)
+        return observation_spec
+
+
+class EpisodeFitness(EpisodeStat):
+    """The end-goal metric M of each episode, as ``episode_fitness`` (see :class:`revolverl.tasks.Metric`)."""
+
+    def __init__(self, metric: Metric):
+        super().__init__("metric_term", "episode_fitness", metric.mode, metric.scale)
