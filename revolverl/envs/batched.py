@@ -20,11 +20,12 @@ from torchrl.envs import EnvBase
 from revolverl.tasks.base import StepBatch, Task
 
 
-def feature_spec(task: Task, batch: tuple[int, ...]) -> Composite:
-    """Spec of the ``features`` entry: float32 or bool, one value per env."""
+def feature_spec(task: Task, batch: tuple[int, ...], names: list[str] | None = None) -> Composite:
+    """Spec of the ``features`` entry (all of the task's, or ``names``): float32 or bool, one value per env."""
+    schema = task.features
     specs = {
-        name: Categorical(2, shape=batch, dtype=torch.bool) if typ is bool else Unbounded(batch, dtype=torch.float32)
-        for name, typ in task.features.items()
+        name: Categorical(2, shape=batch, dtype=torch.bool) if schema[name] is bool else Unbounded(batch)
+        for name in (schema if names is None else names)
     }
     return Composite(specs, shape=batch)
 
@@ -37,11 +38,26 @@ class TaskEnv(EnvBase):
         num_envs: sub-envs stepped together.
         seed: sub-env ``i`` is seeded with ``seed + i`` at its first reset.
         device: device of the output tensors.
+        features: the features to write (default: all of the task's); a reward program
+            needs only the ones it reads.
     """
 
-    def __init__(self, task: Task, num_envs: int = 1, seed: int = 0, device: str | torch.device = "cpu"):
+    def __init__(
+        self,
+        task: Task,
+        num_envs: int = 1,
+        seed: int = 0,
+        device: str | torch.device = "cpu",
+        features: list[str] | None = None,
+    ):
         if num_envs < 1:
             raise ValueError(f"num_envs={num_envs}: need at least 1")
+        unknown = sorted(set(features or ()) - set(task.features))
+        if unknown:
+            raise ValueError(
+                f"features {unknown} are not features of env {task.name!r}; accepted: {list(task.features)}"
+            )
+        self.feature_names = list(task.features) if features is None else list(features)
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         self.task = task
         self.num_envs = num_envs
@@ -60,7 +76,7 @@ class TaskEnv(EnvBase):
         task = self.task
         self.observation_spec = Composite(
             observation=Unbounded((*e, task.obs_dim), dtype=torch.float32),
-            features=feature_spec(task, e),
+            features=feature_spec(task, e, self.feature_names),
             metric_term=Unbounded((*e, 1), dtype=torch.float64),
             reward_penalty=Unbounded((*e, 1), dtype=torch.float32),
             shape=e,
@@ -91,10 +107,11 @@ class TaskEnv(EnvBase):
 
     def _output(self, b: StepBatch, reward, terminated, truncated) -> TensorDictBase:
         task, e = self.task, self.batch_size
-        feats = {
-            k: torch.as_tensor(v, dtype=torch.bool if v.dtype == bool else torch.float32)
-            for k, v in task.step_features(b).items()
-        }
+        values = task.step_features(b)
+        feats = {}
+        for k in self.feature_names:
+            v = values[k]
+            feats[k] = torch.as_tensor(v, dtype=torch.bool if v.dtype == bool else torch.float32)
         out = TensorDict(
             {
                 "observation": torch.from_numpy(task.encode(self._raw)),
@@ -112,7 +129,7 @@ class TaskEnv(EnvBase):
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
         mask = None
-        if tensordict is not None and "_reset" in tensordict.keys():
+        if tensordict is not None and "_reset" in tensordict:
             mask = tensordict.get("_reset").reshape(self.num_envs).cpu().numpy()
         idx = range(self.num_envs) if mask is None else np.flatnonzero(mask)
         for i in idx:
@@ -125,7 +142,9 @@ class TaskEnv(EnvBase):
         self._obs = self.task.decode(self._raw)
         n = self.num_envs
         zeros = np.zeros(n)
-        action = np.zeros(n, dtype=np.int64) if self.task.discrete_actions else np.zeros((n, self.action_spec.shape[-1]))
+        action = (
+            np.zeros(n, dtype=np.int64) if self.task.discrete_actions else np.zeros((n, self.action_spec.shape[-1]))
+        )
         b = StepBatch(self._obs, action, self._obs, zeros, zeros > 0, zeros > 0, self._info, self._info, self._elapsed)
         out = self._output(b, zeros, zeros > 0, zeros > 0)
         out["metric_term"].zero_()
@@ -133,7 +152,7 @@ class TaskEnv(EnvBase):
         return out.exclude("reward")
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        action = tensordict.get("action").cpu().numpy()
+        action = tensordict.get("action").detach().cpu().numpy()
         n = self.num_envs
         rewards = np.zeros(n)
         terminated = np.zeros(n, dtype=bool)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 
 import torch
@@ -38,8 +39,8 @@ def parse_reward(spec: str | RewardSpec | RewardProgram, task: Task) -> RewardSp
     raise ValueError(f"unknown reward spec {spec!r}; accepted: {REWARD_SPEC_HELP}")
 
 
-def _base_env(task: Task, num_envs: int, seed: int, device: str) -> TaskEnv:
-    return TaskEnv(task, num_envs=num_envs, seed=seed, device=device)
+def _base_env(task: Task, num_envs: int, seed: int, device: str, features: list[str] | None) -> TaskEnv:
+    return TaskEnv(task, num_envs=num_envs, seed=seed, device=device, features=features)
 
 
 def make_env(
@@ -49,6 +50,7 @@ def make_env(
     seed: int = 0,
     num_workers: int = 1,
     device: str | torch.device = "cpu",
+    keep_features: bool = False,
 ) -> TransformedEnv:
     """The training/evaluation env of a task.
 
@@ -59,24 +61,27 @@ def make_env(
         seed: base seed (worker ``w`` uses ``seed + w * num_envs``).
         num_workers: processes (a TorchRL ``ParallelEnv`` when > 1).
         device: device of the output tensors.
+        keep_features: keep the named reward ``features`` in the output (dropped by default).
 
     Returns:
         A ``TransformedEnv`` that writes ``reward`` (the chosen reward), ``original_reward``,
         ``episode_fitness`` (M), ``episode_return`` and ``episode_original_return``.
     """
     spec = parse_reward(reward, task)
-    if num_workers > 1:
-        from functools import partial
-
-        base = ParallelEnv(
-            num_workers,
-            [partial(_base_env, task, num_envs, seed + w * num_envs, "cpu") for w in range(num_workers)],
-            device=device,
-        )
+    # the env writes only the features something reads
+    if keep_features:
+        features = None
     else:
-        base = _base_env(task, num_envs, seed, device)
+        features = spec.program.used_features if spec.program is not None else []
+    if num_workers > 1:
+        factories = [
+            partial(_base_env, task, num_envs, seed + w * num_envs, "cpu", features) for w in range(num_workers)
+        ]
+        base = ParallelEnv(num_workers, factories, device=device)
+    else:
+        base = _base_env(task, num_envs, seed, device, features)
     transforms = Compose(
-        EvolvedReward(spec, task),
+        EvolvedReward(spec, task, keep_features),
         EpisodeFitness(task.metric),
         EpisodeStat("reward", "episode_return"),
         EpisodeStat("original_reward", "episode_original_return"),

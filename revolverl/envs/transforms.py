@@ -43,15 +43,23 @@ class RewardSpec:
 class EvolvedReward(Transform):
     """Write ``reward`` (float32 ``[*B, 1]``) from a reward spec; keep the env's as ``original_reward``.
 
+    The ``features`` are dropped from the output once the reward is computed,
+    unless ``keep_features``: rollouts then carry only what learning and
+    analysis read (about half of a step's cost on CPU is TensorDict traffic).
+
     Args:
         reward: the reward to train on.
         task: the task (for the feature check and ``no_penalty``).
+        keep_features: keep the ``features`` entry in the env's output.
     """
 
-    def __init__(self, reward: RewardSpec, task: Task):
+    def __init__(self, reward: RewardSpec, task: Task, keep_features: bool = False):
         super().__init__(in_keys=[], out_keys=[])
+        self.keep_features = keep_features
         if reward.kind == "no_penalty" and not task.has_penalty:
-            raise ValueError(f"reward 'no_penalty' is not defined for env {task.name!r}: its reward has no penalty terms")
+            raise ValueError(
+                f"reward 'no_penalty' is not defined for env {task.name!r}: its reward has no penalty terms"
+            )
         if reward.program is not None:
             unknown = set(reward.program.features) - set(task.features)
             if unknown:
@@ -60,6 +68,8 @@ class EvolvedReward(Transform):
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
         tensordict_reset.set("original_reward", torch.zeros(*tensordict_reset.batch_size, 1))
+        if not self.keep_features:
+            del tensordict_reset["features"]
         return tensordict_reset
 
     def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
@@ -73,23 +83,31 @@ class EvolvedReward(Transform):
             values = {k: feats.get(k) for k in prog.used_features}
             r = prog(values, batch_shape=next_tensordict.batch_size)
             next_tensordict.set("reward", r.unsqueeze(-1).to(original.device))
+        if not self.keep_features:
+            del next_tensordict["features"]
         return next_tensordict
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
         observation_spec["original_reward"] = Unbounded(
             (*observation_spec.shape, 1), dtype=torch.float32, device=observation_spec.device
         )
+        if not self.keep_features:
+            del observation_spec["features"]
         return observation_spec
 
 
 class EpisodeStat(Transform):
     """Accumulate ``in_key`` over each episode into ``out_key`` (the running value; final at ``done``).
 
+    ``out_key`` is the state itself (``sum``: running sum, ``last``: last value,
+    ``mean``: running mean with a step count kept in ``_<out_key>_count``), so
+    the rollout carries one extra entry per statistic.
+
     Args:
         in_key: per-step value ``[*B, 1]``.
-        out_key: where the episode value is written.
+        out_key: where the episode value is written (float64).
         mode: ``sum``, ``mean`` or ``last``.
-        scale: factor applied to the aggregate.
+        scale: factor applied to each step's value.
     """
 
     def __init__(self, in_key: str, out_key: str, mode: str = "sum", scale: float = 1.0):
@@ -97,12 +115,12 @@ class EpisodeStat(Transform):
             raise ValueError(f"mode {mode!r}; accepted: {list(METRIC_MODES)}")
         super().__init__(in_keys=[in_key], out_keys=[out_key])
         self.mode, self.scale = mode, scale
-        self._acc, self._count = f"_{out_key}_acc", f"_{out_key}_count"
+        self._state = [out_key] + ([f"_{out_key}_count"] if mode == "mean" else [])
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
         shape = (*tensordict_reset.batch_size, 1)
         reset = tensordict.get("_reset", None) if tensordict is not None else None
-        for key in (self._acc, self._count, self.out_keys[0]):
+        for key in self._state:
             old = tensordict.get(key, None) if tensordict is not None else None
             zero = torch.zeros(shape, dtype=torch.float64, device=tensordict_reset.device)
             if old is None or reset is None:
@@ -113,18 +131,26 @@ class EpisodeStat(Transform):
 
     def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
         value = next_tensordict.get(self.in_keys[0]).to(torch.float64)
-        acc = tensordict.get(self._acc, torch.zeros_like(value))
-        count = tensordict.get(self._count, torch.zeros_like(value)) + 1
-        acc = value if self.mode == "last" else acc + value
-        out = acc / count if self.mode == "mean" else acc
-        next_tensordict.set(self._acc, acc)
-        next_tensordict.set(self._count, count)
-        next_tensordict.set(self.out_keys[0], out * self.scale)
+        if self.scale != 1.0:
+            value = value * self.scale
+        out_key = self.out_keys[0]
+        if self.mode == "last":
+            next_tensordict.set(out_key, value)
+            return next_tensordict
+        prev = tensordict.get(out_key, None)
+        if prev is None:
+            prev = torch.zeros_like(value)
+        if self.mode == "sum":
+            next_tensordict.set(out_key, prev + value)
+        else:
+            count = tensordict.get(self._state[1], torch.zeros_like(value)) + 1
+            next_tensordict.set(self._state[1], count)
+            next_tensordict.set(out_key, prev + (value - prev) / count)
         return next_tensordict
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
         shape = (*observation_spec.shape, 1)
-        for key in (self._acc, self._count, self.out_keys[0]):
+        for key in self._state:
             observation_spec[key] = Unbounded(shape, dtype=torch.float64, device=observation_spec.device)
         return observation_spec
 

@@ -94,7 +94,8 @@ class Task:
         if callable(self.env_id):
             env = self.env_id(**kw)
             return gym.wrappers.TimeLimit(env, self.max_episode_steps)
-        return gym.make(self.env_id, max_episode_steps=self.max_episode_steps, **kw)
+        # the passive env checker costs ~0.08 ms on every step; these envs are gymnasium's own
+        return gym.make(self.env_id, max_episode_steps=self.max_episode_steps, disable_env_checker=True, **kw)
 
     # ----- what subclasses define -----
     @property

@@ -25,7 +25,7 @@ from revolverl.tasks.base import Metric, StepBatch, Task, register
 _FREE = 0
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _model_layout(env_id: str) -> tuple[tuple[str, ...], tuple[str, ...], int]:
     """(qpos names, qvel names, action size) from the env's MuJoCo model."""
     env = gym.make(env_id)
@@ -67,6 +67,10 @@ class MujocoTask(Task):
     derived_blocks: bool = False
     metric_kind: str = "forward"
 
+    def __post_init__(self):
+        if self.healthy and not self.env_kwargs.get("terminate_when_unhealthy", True):
+            raise ValueError(f"env {self.name!r}: is_healthy is read from termination; keep terminate_when_unhealthy")
+
     @property
     def _layout(self):
         return _model_layout(self.env_id)
@@ -101,17 +105,14 @@ class MujocoTask(Task):
         keys = {key for key, _ in self.info_map.values()} | set(self.penalty_keys)
         if self.metric_kind == "forward":
             keys.add("x_position")
-        if self.healthy:
-            keys.add("is_healthy")
         return sorted(keys)
-
-    def read_extra(self, env: gym.Env) -> dict[str, float]:
-        return {"is_healthy": float(env.unwrapped.is_healthy)} if self.healthy else {}
 
     def info_values(self, b: StepBatch) -> dict[str, np.ndarray]:
         out = {name: sign * b.info[key] for name, (key, sign) in self.info_map.items()}
         if self.healthy:
-            out["is_healthy"] = b.info["is_healthy"] != 0
+            # these envs terminate exactly when unhealthy (terminate_when_unhealthy, the v5 default),
+            # which saves evaluating the is_healthy property a second time per step
+            out["is_healthy"] = ~b.terminated
         return out
 
     def metric_term(self, b: StepBatch) -> np.ndarray:

@@ -1,0 +1,287 @@
+"""PPO on TorchRL: collector, GAE, ClipPPOLoss; F_train and the learning curve recorded along the way."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+from torchrl.collectors import Collector
+from torchrl.envs import ExplorationType, set_exploration_type
+from torchrl.objectives import ClipPPOLoss
+from torchrl.objectives.value import GAE
+
+from revolverl.envs.make import make_env
+from revolverl.envs.transforms import RewardSpec
+from revolverl.rl.loss import FusedPPOLoss
+from revolverl.rl.networks import ActorCritic, RunningNorm, make_actor_critic
+from revolverl.tasks.base import Task
+
+
+@dataclass
+class PPOConfig:
+    """PPO settings (``conf/algo/ppo.yaml``); defaults are the paper's standard ones.
+
+    Attributes:
+        frames: environment steps of one training run (paper: 1M).
+        frames_per_batch: frames collected per iteration, over all envs (paper: 2048).
+        num_envs: sub-envs stepped together in one process.
+        num_workers: processes (TorchRL ``ParallelEnv``) when > 1.
+        epochs, minibatch_size: optimisation passes per batch and minibatch size.
+        lr, anneal_lr: Adam learning rate, linearly annealed to 0 when ``anneal_lr``.
+        gamma, lmbda: discount and GAE lambda.
+        clip_epsilon, entropy_coeff, critic_coeff, max_grad_norm: the PPO loss.
+        normalize_advantage, normalize_obs: standard normalisations.
+        hidden, activation: the MLPs of actor and critic.
+        eval_episodes: episodes of the trained policy (deterministic) for F_post.
+        loss: ``fused`` (:class:`~revolverl.rl.loss.FusedPPOLoss`, same math, less overhead)
+            or ``torchrl`` (``ClipPPOLoss``).
+    """
+
+    frames: int = 1_000_000
+    frames_per_batch: int = 2048
+    num_envs: int = 16
+    num_workers: int = 1
+    epochs: int = 10
+    minibatch_size: int = 64
+    lr: float = 3e-4
+    anneal_lr: bool = True
+    gamma: float = 0.99
+    lmbda: float = 0.95
+    clip_epsilon: float = 0.2
+    entropy_coeff: float = 0.0
+    critic_coeff: float = 0.5
+    max_grad_norm: float = 0.5
+    normalize_advantage: bool = True
+    normalize_obs: bool = True
+    hidden: tuple[int, ...] = (64, 64)
+    activation: str = "tanh"
+    eval_episodes: int = 10
+    loss: str = "fused"
+    device: str = "cpu"
+
+    def __post_init__(self):
+        self.hidden = tuple(self.hidden)
+        checks = {
+            "frames": self.frames > 0,
+            "frames_per_batch": self.frames_per_batch > 0,
+            "num_envs": self.num_envs > 0,
+            "num_workers": self.num_workers > 0,
+            "epochs": self.epochs > 0,
+            "minibatch_size": 0 < self.minibatch_size <= self.frames_per_batch,
+            "lr": self.lr > 0,
+            "eval_episodes": self.eval_episodes >= 0,
+        }
+        bad = [k for k, ok in checks.items() if not ok]
+        if bad:
+            k = bad[0]
+            raise ValueError(
+                f"algo.{k}={getattr(self, k)!r} is invalid: must be positive (minibatch <= frames_per_batch)"
+            )
+        if self.loss not in ("fused", "torchrl"):
+            raise ValueError(f"algo.loss={self.loss!r}; accepted: ['fused', 'torchrl']")
+        if self.frames_per_batch % (self.num_envs * self.num_workers):
+            raise ValueError(
+                f"algo.frames_per_batch={self.frames_per_batch} must be a multiple of "
+                f"num_envs * num_workers = {self.num_envs * self.num_workers}"
+            )
+
+
+@dataclass
+class TrainResult:
+    """What one PPO run gives back.
+
+    Attributes:
+        train_fitness: M of every episode finished during training, in order.
+        train_original_returns, train_returns: their original and trained-on returns.
+        curve: rows (frames, mean M, mean original return, mean program return) per iteration.
+        frames: frames collected; wall_time: seconds.
+        model: the trained actor-critic.
+    """
+
+    train_fitness: list[float] = field(default_factory=list)
+    train_original_returns: list[float] = field(default_factory=list)
+    train_returns: list[float] = field(default_factory=list)
+    curve: list[tuple[int, float, float, float]] = field(default_factory=list)
+    frames: int = 0
+    wall_time: float = 0.0
+    model: ActorCritic | None = None
+
+    @property
+    def F_train(self) -> float:
+        """Mean M over all episodes finished during training (NaN if none finished)."""
+        return float(np.mean(self.train_fitness)) if self.train_fitness else float("nan")
+
+
+def finished_episodes(batch: TensorDictBase) -> dict[str, torch.Tensor]:
+    """M, original return and trained-on return of the episodes that end in ``batch``."""
+    nxt = batch.get("next")
+    done = nxt.get("done").squeeze(-1)
+    return {
+        "fitness": nxt.get("episode_fitness").squeeze(-1)[done],
+        "original_return": nxt.get("episode_original_return").squeeze(-1)[done],
+        "return": nxt.get("episode_return").squeeze(-1)[done],
+    }
+
+
+def train(
+    task: Task,
+    reward: RewardSpec | str,
+    cfg: PPOConfig,
+    seed: int = 0,
+    progress: Callable[[int, int], None] | None = None,
+) -> TrainResult:
+    """Train PPO on ``task`` with ``reward``; record every finished episode's M.
+
+    Args:
+        task: the task.
+        reward: the reward to train on (see :func:`revolverl.envs.parse_reward`).
+        cfg: PPO settings.
+        seed: seeds torch, the envs and the collector.
+        progress: called with (frames so far, total frames) after each iteration.
+    """
+    torch.manual_seed(seed)
+    np.random.seed(seed % 2**32)
+    t0 = time.perf_counter()
+    env = make_env(task, reward, cfg.num_envs, seed, cfg.num_workers, cfg.device)
+    ac = make_actor_critic(
+        task.obs_dim, env.action_spec, task.discrete_actions, cfg.hidden, cfg.activation, cfg.normalize_obs
+    )
+    update = _Update(ac, cfg)
+    gae = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=ac.critic, average_gae=False)
+    iterations = math.ceil(cfg.frames / cfg.frames_per_batch)
+    collector = Collector(
+        env,
+        ac.collector_policy(),
+        device=cfg.device,
+        frames_per_batch=cfg.frames_per_batch,
+        total_frames=iterations * cfg.frames_per_batch,
+        auto_register_policy_transforms=False,
+    )
+    result = TrainResult(model=ac)
+    for it, batch in enumerate(collector):
+        result.frames += batch.numel()
+        ep = finished_episodes(batch)
+        result.train_fitness += ep["fitness"].tolist()
+        result.train_original_returns += ep["original_return"].tolist()
+        result.train_returns += ep["return"].tolist()
+        mean = [
+            float(ep[k].mean()) if ep[k].numel() else float("nan") for k in ("fitness", "original_return", "return")
+        ]
+        result.curve.append((result.frames, *mean))
+        if cfg.anneal_lr:
+            update.set_lr(cfg.lr * (1.0 - it / iterations))
+        with torch.no_grad():
+            gae(batch)
+        update(batch.reshape(-1))
+        if isinstance(ac.norm, RunningNorm):  # after the update: one iteration sees one normalisation
+            ac.norm.update(batch.get("observation"))
+        if progress is not None:
+            progress(result.frames, iterations * cfg.frames_per_batch)
+    collector.shutdown()
+    env.close()
+    result.wall_time = time.perf_counter() - t0
+    return result
+
+
+@torch.no_grad()
+def evaluate(
+    task: Task,
+    reward: RewardSpec | str,
+    model: ActorCritic,
+    episodes: int,
+    seed: int = 10_000,
+    num_envs: int = 8,
+    deterministic: bool = True,
+) -> dict[str, list[float]]:
+    """Run ``episodes`` episodes of the trained ``model`` (deterministic actions by default).
+
+    Returns:
+        ``fitness`` (M), ``original_return`` and ``return`` of each episode.
+    """
+    out: dict[str, list[float]] = {"fitness": [], "original_return": [], "return": []}
+    if episodes == 0:
+        return out
+    num_envs = min(num_envs, episodes)
+    env = make_env(task, reward, num_envs=num_envs, seed=seed)
+    # each env contributes its first episodes only, so that the set does not favour short episodes
+    quota = torch.full((num_envs,), episodes // num_envs, dtype=torch.long)
+    quota[: episodes % num_envs] += 1
+    counts = torch.zeros(num_envs, dtype=torch.long)
+    mode = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
+    policy = model.collector_policy()
+    with set_exploration_type(mode):
+        td = env.reset()
+        while bool((counts < quota).any()):
+            td = policy(td)
+            td, td_next = env.step_and_maybe_reset(td)
+            nxt = td.get("next")
+            done = nxt.get("done").squeeze(-1) & (counts < quota)
+            for key, name in (("episode_fitness", "fitness"), ("episode_original_return", "original_return"),
+                              ("episode_return", "return")):  # fmt: skip
+                out[name] += nxt.get(key).squeeze(-1)[done].tolist()
+            counts += nxt.get("done").squeeze(-1).long()
+            td = td_next
+    env.close()
+    return out
+
+
+class _Update:
+    """Epochs of minibatch Adam steps on one batch, with the fused or the TorchRL loss."""
+
+    def __init__(self, ac: ActorCritic, cfg: PPOConfig):
+        self.cfg, self.ac = cfg, ac
+        if cfg.loss == "torchrl":
+            self.loss = ClipPPOLoss(
+                ac.actor,
+                ac.critic,
+                clip_epsilon=cfg.clip_epsilon,
+                entropy_bonus=cfg.entropy_coeff > 0,
+                entropy_coeff=cfg.entropy_coeff,
+                critic_coeff=cfg.critic_coeff,
+                loss_critic_type="l2",
+                normalize_advantage=cfg.normalize_advantage,
+            )
+            self.params = list(self.loss.parameters())
+        else:
+            self.loss = FusedPPOLoss(ac, cfg.clip_epsilon, cfg.entropy_coeff, cfg.critic_coeff, cfg.normalize_advantage)
+            self.params = ac.parameters()
+        self.optim = torch.optim.Adam(self.params, lr=cfg.lr, eps=1e-5, fused=True)
+
+    def set_lr(self, lr: float) -> None:
+        for group in self.optim.param_groups:
+            group["lr"] = lr
+
+    def step(self, terms: dict[str, torch.Tensor]) -> None:
+        total = sum(v for k, v in terms.items() if k.startswith("loss_"))
+        self.optim.zero_grad(set_to_none=True)
+        total.backward()
+        torch.nn.utils.clip_grad_norm_(self.params, self.cfg.max_grad_norm)
+        self.optim.step()
+
+    def __call__(self, data: TensorDictBase) -> None:
+        cfg, n = self.cfg, data.shape[0]
+        if cfg.loss == "fused":
+            keys = ("observation", "action", "action_log_prob", "advantage", "value_target")
+            tensors = [data.get(k) for k in keys]
+            with torch.no_grad():
+                tensors[0] = self.ac.norm(tensors[0])  # fixed within an iteration: normalise once
+        for _ in range(cfg.epochs):
+            perm = torch.randperm(n)
+            for start in range(0, n - cfg.minibatch_size + 1, cfg.minibatch_size):
+                idx = perm[start : start + cfg.minibatch_size]
+                if cfg.loss == "fused":
+                    self.step(self.loss.on_normalized(*(t[idx] for t in tensors)))
+                else:
+                    self.step(dict(self.loss(data[idx]).items()))
+
+
+def config_dict(cfg: PPOConfig) -> dict:
+    """The config as plain data (for metrics files)."""
+    d = asdict(cfg)
+    d["hidden"] = list(cfg.hidden)
+    return d
