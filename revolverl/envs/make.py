@@ -29,7 +29,13 @@ def parse_reward(spec: str | RewardSpec | RewardProgram, task: Task) -> RewardSp
         return RewardSpec("program", spec)
     if not isinstance(spec, str):
         raise ValueError(f"unknown reward spec {spec!r}; accepted: {REWARD_SPEC_HELP}")
-    if spec in ("original", "no_penalty"):
+    if spec == "original":
+        return RewardSpec(spec)
+    if spec == "no_penalty":
+        if not task.has_penalty:
+            raise ValueError(
+                f"reward 'no_penalty' is not defined for env {task.name!r}: its reward has no penalty terms"
+            )
         return RewardSpec(spec)
     if spec.startswith("expr:"):
         return RewardSpec("program", RewardProgram.from_string(spec[len("expr:") :], task.features))

@@ -38,6 +38,8 @@ class PPOConfig:
         normalize_advantage, normalize_obs: standard normalisations.
         hidden, activation: the MLPs of actor and critic.
         eval_episodes: episodes of the trained policy (deterministic) for F_post.
+        threads: torch intra-op threads (1: small MLPs gain nothing from more, and several
+            runs side by side would oversubscribe the cores); 0 leaves torch's default.
         loss: ``fused`` (:class:`~revolverl.rl.loss.FusedPPOLoss`, same math, less overhead)
             or ``torchrl`` (``ClipPPOLoss``).
     """
@@ -62,6 +64,7 @@ class PPOConfig:
     activation: str = "tanh"
     eval_episodes: int = 10
     loss: str = "fused"
+    threads: int = 1
     device: str = "cpu"
 
     def __post_init__(self):
@@ -144,6 +147,8 @@ def train(
         seed: seeds torch, the envs and the collector.
         progress: called with (frames so far, total frames) after each iteration.
     """
+    if cfg.threads > 0:
+        torch.set_num_threads(cfg.threads)
     torch.manual_seed(seed)
     np.random.seed(seed % 2**32)
     t0 = time.perf_counter()

@@ -1,0 +1,18 @@
+# recipes/train.py: one PPO run with one reward.
+defaults:
+  - algo: ppo
+  - env: cartpole
+  - optional experiment: null
+  - _self_
+
+reward: original   # original | no_penalty | expr:<prefix expression> | file:<reward json>
+seed: 0
+
+hydra:
+  run:
+    dir: outputs/train/${env.name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: multirun/train/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

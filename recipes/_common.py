@@ -1,0 +1,61 @@
+"""Shared pieces of the recipes: typed objects from the Hydra config, clean errors, output files."""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from revolverl import tasks
+from revolverl.gp.program import atomic_write_text
+from revolverl.rl import PPOConfig
+from revolverl.tasks.base import Task
+
+
+class UserError(Exception):
+    """A mistake in the command line or an input file: printed as one line, exit code 2."""
+
+
+def run_cleanly(fn: Callable[[], Any]) -> Any:
+    """Call ``fn``; a ``ValueError``/``UserError`` becomes one ``error:`` line and exit code 2."""
+    try:
+        return fn()
+    except (ValueError, UserError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)
+
+
+def make_task(cfg: DictConfig) -> Task:
+    options = cfg.env.get("options")
+    options = OmegaConf.to_container(options, resolve=True) if options else {}
+    return tasks.get(cfg.env.name, **options)
+
+
+def make_ppo(cfg: DictConfig) -> PPOConfig:
+    algo = OmegaConf.to_container(cfg.algo, resolve=True)
+    name = algo.pop("name", "ppo")
+    if name != "ppo":
+        raise UserError(f"algo={name!r} is not available in this recipe; accepted: ['ppo']")
+    fields = set(PPOConfig.__dataclass_fields__)
+    unknown = sorted(set(algo) - fields)
+    if unknown:
+        raise UserError(f"unknown algo keys {unknown}; accepted: {sorted(fields)}")
+    return PPOConfig(**algo)
+
+
+def write_json(path: Path, data: dict) -> None:
+    atomic_write_text(path, json.dumps(data, indent=2, default=float) + "\n")
+
+
+def write_curve(path: Path, rows: list[tuple]) -> None:
+    tmp = path.with_suffix(".csv.tmp")
+    with tmp.open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["frames", "mean_fitness", "mean_original_return", "mean_program_return"])
+        writer.writerows(rows)
+    tmp.replace(path)

@@ -1,0 +1,182 @@
+"""PPO: the fused loss equals ClipPPOLoss, normalisation statistics, and learning that improves."""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from torchrl.objectives import ClipPPOLoss
+from torchrl.objectives.value import GAE
+
+from revolverl import tasks
+from revolverl.envs import make_env
+from revolverl.fitness import combine, run_seed
+from revolverl.rl import PPOConfig, evaluate, train
+from revolverl.rl.loss import FusedPPOLoss
+from revolverl.rl.networks import RunningNorm, make_actor_critic
+
+KEYS = ("observation", "action", "action_log_prob", "advantage", "value_target")
+
+
+@pytest.mark.parametrize("name, entropy", [("hopper", 0.0), ("cartpole", 0.01), ("taxi", 0.01)])
+def test_fused_loss_equals_clip_ppo_loss(name, entropy):
+    task = tasks.get(name)
+    env = make_env(task, "original", num_envs=4, seed=0)
+    ac = make_actor_critic(task.obs_dim, env.action_spec, task.discrete_actions)
+    ac.norm.update(torch.randn(100, task.obs_dim) * 3 + 1)
+    with torch.no_grad():
+        td = env.rollout(32, ac.collector_policy(), break_when_any_done=False)
+        GAE(gamma=0.99, lmbda=0.95, value_network=ac.critic)(td)
+        for p in ac.policy_body.parameters():  # move away from the behaviour policy: ratios != 1
+            p.add_(0.05 * torch.randn_like(p))
+    data = td.reshape(-1)[:64]
+    ref = ClipPPOLoss(ac.actor, ac.critic, entropy_bonus=entropy > 0, entropy_coeff=entropy, critic_coeff=0.5,
+                      loss_critic_type="l2", normalize_advantage=True)  # fmt: skip
+    fused = FusedPPOLoss(ac, 0.2, entropy, 0.5, True)
+    params = ac.parameters()
+    torch.manual_seed(0)
+    r = ref(data)
+    torch.manual_seed(0)
+    f = fused(*(data.get(k) for k in KEYS))
+    assert set(f) == {k for k in r.keys() if k.startswith("loss_")}  # noqa: SIM118 (TensorDict keys)
+    for k in f:
+        torch.testing.assert_close(f[k], r[k], rtol=1e-6, atol=1e-7)
+    torch.manual_seed(0)
+    g_ref = torch.autograd.grad(sum(v for k, v in ref(data).items() if k.startswith("loss_")), params)
+    torch.manual_seed(0)
+    g_fused = torch.autograd.grad(sum(fused(*(data.get(k) for k in KEYS)).values()), params)
+    for a, b in zip(g_ref, g_fused, strict=True):
+        torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-7)
+
+
+def test_running_norm_matches_numpy():
+    norm = RunningNorm(3)
+    chunks = [torch.randn(50, 3) * torch.tensor([1.0, 5.0, 0.1]) + 2 for _ in range(4)]
+    for c in chunks:
+        norm.update(c)
+    allx = torch.cat(chunks).numpy()
+    np.testing.assert_allclose(norm.mean.numpy(), allx.mean(0), rtol=1e-5)
+    np.testing.assert_allclose(norm.var.numpy(), allx.var(0), rtol=1e-4)
+    assert norm(torch.full((1, 3), 1e6)).max() == 10.0  # clipped
+
+
+def test_collector_policy_is_the_actor():
+    task = tasks.get("hopper")
+    env = make_env(task, "original", num_envs=3, seed=0)
+    ac = make_actor_critic(task.obs_dim, env.action_spec, 0)
+    td = env.reset()
+    from torchrl.envs import ExplorationType, set_exploration_type
+
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        a = ac.actor(td.clone())["action"]
+        b = ac.collector_policy()(td.clone())
+    torch.testing.assert_close(a, b["action"])
+    dist = ac.dist(td["observation"])
+    torch.testing.assert_close(b["action_log_prob"], dist.log_prob(a))
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"frames": -5}, "algo.frames=-5"),
+        ({"minibatch_size": 4096}, "algo.minibatch_size=4096"),
+        ({"frames_per_batch": 1000, "num_envs": 16}, "multiple of"),
+        ({"loss": "mine"}, r"algo\.loss='mine'"),
+    ],
+)
+def test_bad_ppo_config(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        PPOConfig(**kwargs)
+
+
+def test_cartpole_learning_improves_and_evaluation_counts_episodes():
+    task = tasks.get("cartpole")
+    cfg = PPOConfig(frames=24_576, frames_per_batch=1024, num_envs=8, minibatch_size=256, epochs=10, lr=1e-3,
+                    gamma=0.98, lmbda=0.8, eval_episodes=0)  # fmt: skip
+    result = train(task, "original", cfg, seed=0)
+    first = np.nanmean([row[1] for row in result.curve[:2]])
+    last = np.nanmean([row[1] for row in result.curve[-3:]])
+    assert result.frames == 24_576
+    assert first < 40 and last > 2 * first  # random play balances ~22 steps
+    post = evaluate(task, "original", result.model, episodes=7, num_envs=3)
+    assert len(post["fitness"]) == 7
+    assert post["fitness"] == post["original_return"]  # CartPole: M = steps = original return
+
+
+def test_run_seed_fitness_components():
+    task = tasks.get("mock")
+    cfg = PPOConfig(frames=2048, frames_per_batch=512, num_envs=4, minibatch_size=256, epochs=2, eval_episodes=4)
+    res, trained = run_seed(task, "original", cfg, seed=1, mode="total")
+    assert res.train_episodes == 2048 // 20 // 4 * 4 or res.train_episodes > 0
+    assert res.post_episodes == 4
+    assert res.F_total == pytest.approx(res.F_train + res.F_post)
+    assert res.F_train == pytest.approx(np.mean(trained.train_fitness))
+    assert combine(1.0, 2.0, "post") == 2.0 and combine(1.0, 2.0, "train") == 1.0
+    with pytest.raises(ValueError, match=r"fitness\.mode='both'"):
+        combine(1.0, 2.0, "both")
+
+
+def _train_recipe(tmp_path, *args):
+    return subprocess.run(
+        [sys.executable, "recipes/train.py", *args, f"hydra.run.dir={tmp_path}"],
+        capture_output=True, text=True, cwd=Path(__file__).parents[1], timeout=600,
+    )  # fmt: skip
+
+
+def test_train_recipe_writes_outputs(tmp_path):
+    proc = _train_recipe(tmp_path, "env=mock", "experiment=quick", "reward='expr:mul(2.0, x_velocity)'")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    for key in ("F_train", "F_post", "F_total", "original_return", "episodes", "frames", "wall_time"):
+        assert key in metrics
+    assert metrics["frames"] == 4096 and metrics["reward"] == "mul(2.0, x_velocity)"
+    assert math.isclose(metrics["F_total"], metrics["F_train"] + metrics["F_post"])
+    lines = (tmp_path / "learning_curve.csv").read_text().splitlines()
+    assert lines[0] == "frames,mean_fitness,mean_original_return,mean_program_return" and len(lines) == 1 + 4096 // 2048
+    state = torch.load(tmp_path / "policy.pt")
+    assert state["env"] == "mock" and "policy_body" in state
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["env=mock", "reward=bogus"], "unknown reward spec 'bogus'; accepted: original, no_penalty"),
+        (["env=mock", "reward=file:/no/such.json"], "does not exist"),
+        (["env=cartpole", "reward=no_penalty"], "not defined for env 'cartpole'"),
+        (["env=mock", "algo.frames=-1"], "algo.frames=-1"),
+    ],
+)
+def test_train_recipe_bad_input(tmp_path, args, message):
+    proc = _train_recipe(tmp_path, *args)
+    assert proc.returncode == 2
+    assert message in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "metrics.json").exists()
+
+
+def test_train_recipe_unknown_env_lists_accepted(tmp_path):
+    proc = _train_recipe(tmp_path, "env=nope")
+    assert proc.returncode != 0
+    assert "Could not find 'env/nope'" in proc.stderr and "taxi" in proc.stderr
+
+
+@pytest.mark.slow
+def test_cartpole_reaches_475_within_200k_frames(tmp_path):
+    proc = _train_recipe(tmp_path, "env=cartpole", "algo.frames=200000", "algo.eval_episodes=20")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["F_post"] >= 475
+
+
+@pytest.mark.slow
+def test_taxi_minus_one_per_step_delivers_within_1m_frames(tmp_path):
+    proc = _train_recipe(tmp_path, "env=taxi", "reward='expr:-1.0'", "algo.frames=1000000", "algo.eval_episodes=50")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["F_post"] > 0
+    delivered = np.mean([m > 0 for m in metrics["post_fitness"]])
+    assert delivered > 0.5

@@ -1,0 +1,58 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from revolverl import tasks
+from revolverl.gp import RewardProgram
+from revolverl.wrappers import EvolvedRewardWrapper
+
+
+def test_wrapper_replaces_reward_and_reports_fitness():
+    task = tasks.get("taxi")
+    program = RewardProgram.from_string("-1.0", task.features)
+    env = EvolvedRewardWrapper(gym.make("Taxi-v4", max_episode_steps=200), program, "taxi")
+    env.reset(seed=0)
+    rewards, originals = [], []
+    rng = np.random.default_rng(0)
+    while True:
+        _, r, term, trunc, info = env.step(int(rng.integers(6)))
+        rewards.append(r)
+        originals.append(info["original_reward"])
+        if term or trunc:
+            break
+    assert set(rewards) == {-1.0}
+    assert set(originals) <= {-1.0, -10.0, 20.0} and -1.0 in originals
+    expected = 200 - len(rewards) if term else 0
+    assert info["episode_fitness"] == expected
+
+
+def test_wrapper_forward_distance_and_features_from_info():
+    task = tasks.get("hopper")
+    program = RewardProgram.from_string("add(x_velocity, mul(-1.0, ctrl_cost))", task.features)
+    env = EvolvedRewardWrapper(gym.make("Hopper-v5"), program, task)
+    _, info = env.reset(seed=0)
+    x0 = info["x_position"]
+    for _ in range(1000):
+        _, r, term, trunc, info = env.step(env.action_space.sample())
+        assert r == pytest.approx(info["x_velocity"] + info["reward_ctrl"], rel=1e-4, abs=1e-5)
+        if term or trunc:
+            break
+    assert info["episode_fitness"] == pytest.approx(info["x_position"] - x0)
+
+
+def test_wrapper_trains_with_stable_baselines3():
+    from stable_baselines3 import PPO
+
+    task = tasks.get("cartpole")
+    program = RewardProgram.from_string("if_float(action_left, 1.0, 0.5)", task.features)
+    env = EvolvedRewardWrapper(gym.make("CartPole-v1"), program, "cartpole")
+    model = PPO("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=1, device="cpu", seed=0)
+    model.learn(128)
+    rewards = [r for r in model.rollout_buffer.rewards.ravel()]
+    assert set(np.round(rewards, 6)) <= {1.0, 0.5} and len(set(rewards)) == 2
+
+
+def test_wrapper_rejects_foreign_features():
+    program = RewardProgram.from_string("taxi_row", tasks.get("taxi").features)
+    with pytest.raises(ValueError, match=r"features \['taxi_row'\] that env 'cartpole' lacks"):
+        EvolvedRewardWrapper(gym.make("CartPole-v1"), program, "cartpole")
