@@ -3,6 +3,10 @@
 import random
 
 import pytest
+import torch
+
+# small models: one thread is fastest and keeps parallel test processes from oversubscribing the cores
+torch.set_num_threads(1)
 
 MIXED = {"x_velocity": float, "ctrl_0": float, "ctrl_1": float, "is_healthy": bool, "done_flag": bool}
 FLOAT_ONLY = {"a": float, "b": float, "c": float}

@@ -150,13 +150,14 @@ def test_forward_distance_equals_env_x_positions():
     td = env.reset()
     data = env.base_env.envs[0].unwrapped.data
     x0 = float(data.qpos[0])
-    for _ in range(30):
-        td = env.rand_action(td)
-        td = env.step(td)
-        if bool(td["next", "done"]):
+    torch.manual_seed(0)
+    for _ in range(1000):  # random actions: the hopper falls long before the time limit
+        stepped = env.step(env.rand_action(td))
+        if bool(stepped["next", "done"]):
             break
-        td = td["next"]
-    assert float(td["next", "episode_fitness"]) == pytest.approx(float(data.qpos[0]) - x0, abs=1e-9)
+        td = stepped["next"]
+    assert bool(stepped["next", "done"])
+    assert float(stepped["next", "episode_fitness"]) == pytest.approx(float(data.qpos[0]) - x0, abs=1e-9)
 
 
 def test_standup_metric_is_mean_torso_height():
@@ -221,3 +222,21 @@ def test_humanoid_derived_blocks_are_optional():
     assert len(big.features) - len(small.features) == 130 + 78 + 17 + 78
     assert small.obs_dim == big.obs_dim == 348
     assert np.all([f in big.features for f in small.features])
+
+
+def test_envs_across_processes():
+    task = tasks.get("cartpole")
+    env = make_env(task, "expr:if_float(action_left, 1.0, 0.0)", num_envs=3, seed=0, num_workers=2)
+    try:
+        check_env_specs(env)
+        td = env.rollout(40, break_when_any_done=False)
+        assert td.batch_size == (2, 3, 40)
+        left = td["action"] == 0
+        torch.testing.assert_close(td["next", "reward"].squeeze(-1), left.float())
+        assert (td["next", "original_reward"] == 1).all()
+        done = td["next", "done"].squeeze(-1)
+        assert (td["next", "episode_fitness"].squeeze(-1)[done] >= 8).all()
+        # workers are seeded apart: their first observations differ
+        assert not torch.equal(td["observation"][0, :, 0], td["observation"][1, :, 0])
+    finally:
+        env.close()

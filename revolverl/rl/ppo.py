@@ -166,6 +166,9 @@ def train(
         frames_per_batch=cfg.frames_per_batch,
         total_frames=iterations * cfg.frames_per_batch,
         auto_register_policy_transforms=False,
+        trust_policy=True,  # our own policy module: skip the collector's wrapping and checks
+        track_traj_ids=False,  # not read: episodes are told apart by done flags
+        use_buffers=True,
     )
     result = TrainResult(model=ac)
     for it, batch in enumerate(collector):
