@@ -1,5 +1,11 @@
 # @package _global_
-# A small budget per task (env.quick_frames) for trying things out; the paper's budget is algo.frames=1000000.
+# A small budget for trying things out: the task's quick training budget (env.quick_frames),
+# and for evolve a small GP (the paper: gp.pop=50, gp.generations=100, fitness.seeds=10, 1M frames).
 algo:
   frames: ${env.quick_frames}
   eval_episodes: 10
+gp:
+  pop: 8
+  generations: 4
+fitness:
+  seeds: 1

@@ -1,0 +1,14 @@
+# Genetic programming (revolverl.gp.EvolutionConfig): the paper's settings.
+pop: 50
+generations: 100
+cxpb: 0.8          # one-point subtree crossover probability
+mutpb: 0.1         # subtree mutation probability
+tournament: 5
+elitism: 1
+hof_size: 10
+min_height: 1      # half-and-half initial trees
+max_height: 4
+mut_min_height: 0  # subtrees grown by mutation
+mut_max_height: 2
+max_tree_height: 17  # static limit on crossover and mutation
+const_range: [-1.0, 1.0]

@@ -1,0 +1,128 @@
+"""Evolve reward programs for a task by genetic programming, scored by the end goal.
+
+    python recipes/evolve.py env=taxi experiment=quick
+    python recipes/evolve.py env=ant gp.pop=50
+    python recipes/evolve.py -m env=taxi,blackjack seed=0,1
+    python recipes/evolve.py env=taxi resume=outputs/evolve/taxi/<run>
+
+Writes to the run directory: ``evaluations.jsonl`` (every training result, as
+it finishes), ``checkpoint.json`` (after every generation), ``logbook.csv``,
+``best_reward.json``, ``hall_of_fame.json`` and ``summary.md``.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import asdict
+from pathlib import Path
+
+import hydra
+from _common import UserError, make_ppo, make_task, run_cleanly, write_json
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig, OmegaConf
+from tqdm import tqdm
+
+from revolverl.evaluate import EvalSpec, Evaluator
+from revolverl.fitness import combine
+from revolverl.gp.evolution import Evolution, EvolutionConfig
+from revolverl.gp.operators import GPConfig
+from revolverl.gp.program import RewardProgram, atomic_write_text
+from revolverl.rl.ppo import config_dict
+
+SHAPE_KEYS = ("min_height", "max_height", "mut_min_height", "mut_max_height", "max_tree_height", "const_range")
+
+
+def make_gp(cfg: DictConfig) -> EvolutionConfig:
+    gp = OmegaConf.to_container(cfg.gp, resolve=True)
+    shape = {k: gp.pop(k) for k in SHAPE_KEYS if k in gp}
+    if "const_range" in shape:
+        shape["const_range"] = tuple(shape["const_range"])
+    unknown = sorted(set(gp) - set(EvolutionConfig.__dataclass_fields__))
+    if unknown:
+        raise UserError(f"unknown gp keys {unknown}; accepted: {sorted([*EvolutionConfig.__dataclass_fields__, *SHAPE_KEYS])}")
+    return EvolutionConfig(**gp, shape=GPConfig(**shape))
+
+
+def write_outputs(out: Path, evo: Evolution, task_name: str) -> None:
+    rows = [asdict(s) for s in evo.logbook]
+    tmp = out / "logbook.csv.tmp"
+    with tmp.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    tmp.replace(out / "logbook.csv")
+    best, fitness = evo.best()
+    best.save(out / "best_reward.json", fitness=fitness, task=task_name, run=str(out), generation=evo.gen)
+    programs = [(RewardProgram(ind, evo.features), ind.fitness.values[0]) for ind in evo.hof]
+    hof = [{"expression": str(p), "infix": p.to_infix(), "key": p.key, "fitness": f} for p, f in programs]
+    write_json(out / "hall_of_fame.json", {"task": task_name, "programs": hof})
+    lines = [f"# Evolved rewards for `{task_name}`", "", f"Generations completed: {evo.gen}", ""]
+    lines += ["| rank | fitness | reward (infix) | simplified |", "| --- | --- | --- | --- |"]
+    for i, (p, f) in enumerate(programs):
+        lines.append(f"| {i + 1} | {f:.4g} | `{p.to_infix()}` | `{p.simplified().to_infix()}` |")
+    atomic_write_text(out / "summary.md", "\n".join(lines) + "\n")
+
+
+def evolve_main(cfg: DictConfig) -> None:
+    # ----- config -> typed objects -----
+    task = make_task(cfg)
+    algo = make_ppo(cfg)
+    gp = make_gp(cfg)
+    seeds = int(cfg.fitness.seeds)
+    if seeds < 1:
+        raise UserError(f"fitness.seeds={seeds} is invalid: must be an integer >= 1")
+    out = Path(HydraConfig.get().runtime.output_dir)
+    if cfg.resume:
+        out = Path(str(cfg.resume)).expanduser()
+        if not (out / "checkpoint.json").is_file():
+            raise UserError(f"resume={str(cfg.resume)!r} is not a run directory: it has no checkpoint.json")
+    meta = {"task": task.name, "seed": int(cfg.seed)}
+    spec = EvalSpec(
+        task=task.name,
+        task_options=OmegaConf.to_container(cfg.env.options, resolve=True) if cfg.env.get("options") else {},
+        algo=config_dict(algo),
+        seeds=[int(cfg.seed) * 1000 + i for i in range(seeds)],
+        mode=str(cfg.fitness.mode),
+        worst=float(cfg.fitness.worst),
+    )
+    combine(0.0, 0.0, spec.mode)  # validates fitness.mode before any training
+    evaluator = Evaluator(spec, str(cfg.evaluator.backend), cfg.evaluator.workers, journal=out / "evaluations.jsonl")
+
+    def score(programs):
+        results = evaluator.evaluate(programs)
+        evo.extra["cache_hits"] = evaluator.hits
+        evo.extra["frames"] = sum(r.frames for r in evaluator.cache.values())
+        return [r.fitness for r in results]
+
+    evo = Evolution(task.features, gp, score, seed=int(cfg.seed))
+    OmegaConf.save(cfg, out / "config.yaml", resolve=True)
+
+    # ----- evolve -----
+    try:
+        if cfg.resume:
+            evo.load(out / "checkpoint.json", meta)
+        else:
+            evo.initialise()
+            evo.save(out / "checkpoint.json", meta)
+        bar = tqdm(total=gp.generations, initial=evo.gen, desc=f"evolve {task.name}", unit="gen")
+        while not evo.done:
+            stats = evo.step()
+            evo.save(out / "checkpoint.json", meta)
+            write_outputs(out, evo, task.name)
+            bar.update(1)
+            bar.set_postfix(best=f"{stats.best:.4g}", mean=f"{stats.mean:.4g}", hits=stats.cache_hits)
+        bar.close()
+    finally:
+        evaluator.close()
+    write_outputs(out, evo, task.name)
+    best, fitness = evo.best()
+    print(f"best reward for {task.name}: {best.to_infix()}  (fitness {fitness:.4g}) -> {out}")
+
+
+@hydra.main(version_base=None, config_path="../conf", config_name="config")
+def main(cfg: DictConfig) -> None:
+    run_cleanly(lambda: evolve_main(cfg))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,219 @@
+"""The GP loop, the evaluator (cache, journal, backends) and the evolve recipe."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+
+from revolverl import tasks
+from revolverl.evaluate import EvalResult, EvalSpec, Evaluator, evaluate_expression, read_journal
+from revolverl.gp import RewardProgram
+from revolverl.gp.evolution import Evolution, EvolutionConfig
+
+ROOT = Path(__file__).parents[1]
+F = {"x": float, "y": float, "flag": bool}
+X, Y = torch.linspace(-2, 2, 64), torch.linspace(1, 3, 64)
+
+
+def regression_score(programs):
+    """Cheap stand-in for training: fit x*y + 1."""
+    return [-float(((p({"x": X, "y": Y, "flag": X > 0}) - (X * Y + 1)) ** 2).mean()) for p in programs]
+
+
+def run(gens, seed=3, path=None, pop=40):
+    evo = Evolution(F, EvolutionConfig(pop=pop, generations=gens), regression_score, seed=seed)
+    evo.initialise()
+    while not evo.done:
+        evo.step()
+        if path is not None:
+            evo.save(path, {"task": "toy"})
+    return evo
+
+
+def test_gp_improves_and_is_reproducible():
+    a, b, c = run(12), run(12), run(12, seed=4)
+    best = [s.best for s in a.logbook]
+    assert best == sorted(best)  # elitism: the best never gets worse
+    assert best[-1] > best[0] and best[-1] > -1e-3  # finds x*y + 1 (or equivalent)
+    assert [s.best for s in b.logbook] == best and str(b.best()[0]) == str(a.best()[0])
+    assert [s.mean for s in c.logbook] != [s.mean for s in a.logbook]
+    assert all(s.size_max <= 17 * 10 for s in a.logbook)
+    keys = [RewardProgram(ind, F).key for ind in a.hof]
+    assert len(keys) == len(set(keys))  # one hall-of-fame entry per canonical program
+
+
+def test_checkpoint_resume_continues_exactly(tmp_path):
+    full = run(10)
+    run(4, path=tmp_path / "ck.json")
+    resumed = Evolution(F, EvolutionConfig(pop=40, generations=10), regression_score, seed=123)
+    resumed.load(tmp_path / "ck.json", {"task": "toy"})
+    assert resumed.gen == 4
+    while not resumed.done:
+        resumed.step()
+    assert [s.best for s in resumed.logbook] == [s.best for s in full.logbook]
+    assert [s.mean for s in resumed.logbook] == [s.mean for s in full.logbook]
+    assert str(resumed.best()[0]) == str(full.best()[0])
+
+
+@pytest.mark.parametrize(
+    "content, meta, message",
+    [
+        ("{half written", {"task": "toy"}, "is corrupt"),
+        (json.dumps({"format": "other"}), {"task": "toy"}, "not a RevolveRL checkpoint"),
+        (json.dumps({"format": "revolverl.checkpoint", "version": 7}), {"task": "toy"}, "format version 7"),
+        (None, {"task": "taxi"}, "is from task 'toy', not 'taxi'"),
+    ],
+)
+def test_bad_checkpoints(tmp_path, content, meta, message):
+    path = tmp_path / "ck.json"
+    if content is None:
+        run(1, path=path)
+    else:
+        path.write_text(content)
+    evo = Evolution(F, EvolutionConfig(pop=40, generations=3), regression_score)
+    with pytest.raises(ValueError, match=message):
+        evo.load(path, meta)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [({"pop": 0}, "gp.pop=0"), ({"cxpb": 1.5}, "gp.cxpb=1.5"), ({"elitism": 60}, "gp.elitism=60")],
+)
+def test_bad_gp_settings(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        EvolutionConfig(**kwargs)
+
+
+class CountingEval:
+    """A fake trainer that counts calls (fitness = program size)."""
+
+    calls: list[str] = []
+
+    @staticmethod
+    def fn(spec, expression):
+        CountingEval.calls.append(expression)
+        program = RewardProgram.from_string(expression, F)
+        return EvalResult(key=program.key, expression=expression, fitness=float(len(program)), frames=10)
+
+
+def test_cache_trains_each_canonical_program_once_and_journal_resumes(tmp_path):
+    CountingEval.calls = []
+    journal = tmp_path / "evaluations.jsonl"
+    spec = EvalSpec(task="toy", task_options={}, algo={}, seeds=[0])
+    ev = Evaluator(spec, "serial", journal=journal, evaluate_fn=CountingEval.fn)
+    duplicates = ["add(x, y)", "add(y, x)", "mul(x, 1.0)", "x", "add(x, y)", "sub(x, y)"]
+    results = ev.evaluate([RewardProgram.from_string(t, F) for t in duplicates])
+    assert len(CountingEval.calls) == 3  # {x+y, x, x-y}
+    assert ev.hits == 3
+    assert [r.fitness for r in results][:2] == [3.0, 3.0]
+    assert len(read_journal(journal)) == 3
+    # a new evaluator on the same journal (a resumed run) trains nothing again
+    ev2 = Evaluator(spec, "serial", journal=journal, evaluate_fn=CountingEval.fn)
+    ev2.evaluate([RewardProgram.from_string("add(y, x)", F)])
+    assert len(CountingEval.calls) == 3 and ev2.hits == 1
+
+
+def test_journal_with_truncated_last_line_is_recovered(tmp_path):
+    path = tmp_path / "evaluations.jsonl"
+    good = EvalResult(key="k1", expression="x", fitness=1.0)
+    path.write_text(good.to_json() + "\n" + good.to_json()[:20])
+    assert [r.key for r in read_journal(path)] == ["k1"]
+    path.write_text(good.to_json()[:20] + "\n" + good.to_json() + "\n")
+    with pytest.raises(ValueError, match="line 1 is corrupt"):
+        read_journal(path)
+
+
+MOCK_ALGO = {"frames": 1024, "frames_per_batch": 512, "num_envs": 4, "minibatch_size": 256, "epochs": 1,
+             "eval_episodes": 2}  # fmt: skip
+
+
+def test_failed_training_scores_worst_with_its_error():
+    spec = EvalSpec(task="mock", task_options={}, algo={**MOCK_ALGO, "loss": "bogus"}, seeds=[0], worst=-123.0)
+    result = evaluate_expression(spec, "x_velocity")
+    assert result.fitness == -123.0 and "algo.loss='bogus'" in result.error
+
+
+def test_serial_and_process_backends_agree():
+    spec = EvalSpec(task="mock", task_options={}, algo=MOCK_ALGO, seeds=[0, 1])
+    features = tasks.get("mock").features
+    programs = [RewardProgram.from_string(t, features) for t in ("x_velocity", "mul(-1.0, ctrl_cost)", "position")]
+    serial = Evaluator(spec, "serial").evaluate(programs)
+    procs = Evaluator(spec, "processes", workers=2)
+    try:
+        parallel = procs.evaluate(programs)
+    finally:
+        procs.close()
+    assert [r.key for r in serial] == [r.key for r in parallel]
+    assert [r.fitness for r in serial] == [r.fitness for r in parallel]
+    assert all(r.error is None and len(r.seeds) == 2 for r in serial)
+
+
+def _evolve(tmp_path, *args, wait=True):
+    cmd = [sys.executable, "recipes/evolve.py", "env=mock", "experiment=quick", "evaluator=serial",
+           "gp.pop=6", "gp.generations=3", "algo.frames=1024", "algo.frames_per_batch=512", *args]  # fmt: skip
+    if not any(a.startswith("hydra.run.dir") for a in args):
+        cmd.append(f"hydra.run.dir={tmp_path}")
+    if wait:
+        return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
+    return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def _journal_keys(run_dir):
+    return [r.key for r in read_journal(run_dir / "evaluations.jsonl")]
+
+
+def test_evolve_recipe_outputs_and_sigkill_resume(tmp_path):
+    full = tmp_path / "full"
+    proc = _evolve(full)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    for name in ("evaluations.jsonl", "checkpoint.json", "logbook.csv", "best_reward.json", "hall_of_fame.json",
+                 "summary.md"):  # fmt: skip
+        assert (full / name).is_file(), name
+    best = RewardProgram.load(full / "best_reward.json")
+    assert best.metadata["task"] == "mock" and "fitness" in best.metadata
+    assert len(_journal_keys(full)) == len(set(_journal_keys(full)))
+    # kill the same run once its first generation is checkpointed, then resume it
+    killed = tmp_path / "killed"
+    p = _evolve(killed, wait=False)
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        ck = killed / "checkpoint.json"
+        if ck.exists() and json.loads(ck.read_text())["gen"] >= 1:
+            break
+        time.sleep(0.2)
+    os.kill(p.pid, signal.SIGKILL)
+    p.wait()
+    before = _journal_keys(killed)
+    proc = _evolve(killed, f"resume={killed}", f"hydra.run.dir={tmp_path / 'resume_hydra'}")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    after = _journal_keys(killed)
+    assert after[: len(before)] == before and len(after) == len(set(after))  # nothing computed twice
+    assert RewardProgram.load(killed / "best_reward.json") == best
+    assert set(after) == set(_journal_keys(full))
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["gp.pop=0"], "gp.pop=0 is invalid"),
+        (["fitness.seeds=0"], "fitness.seeds=0 is invalid"),
+        (["resume=/no/such/run"], "is not a run directory"),
+        (["fitness.mode=both"], "fitness.mode='both'"),
+    ],
+)
+def test_evolve_bad_input(tmp_path, args, message):
+    proc = _evolve(tmp_path, *args)
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert message in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "evaluations.jsonl").exists()
+
+
+def test_evolve_unknown_evaluator(tmp_path):
+    proc = _evolve(tmp_path, "evaluator=bogus")
+    assert proc.returncode != 0 and "Could not find 'evaluator/bogus'" in proc.stderr
