@@ -39,7 +39,9 @@ def make_gp(cfg: DictConfig) -> EvolutionConfig:
         shape["const_range"] = tuple(shape["const_range"])
     unknown = sorted(set(gp) - set(EvolutionConfig.__dataclass_fields__))
     if unknown:
-        raise UserError(f"unknown gp keys {unknown}; accepted: {sorted([*EvolutionConfig.__dataclass_fields__, *SHAPE_KEYS])}")
+        raise UserError(
+            f"unknown gp keys {unknown}; accepted: {sorted([*EvolutionConfig.__dataclass_fields__, *SHAPE_KEYS])}"
+        )
     return EvolutionConfig(**gp, shape=GPConfig(**shape))
 
 

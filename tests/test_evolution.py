@@ -7,6 +7,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import ClassVar
 
 import pytest
 import torch
@@ -93,7 +94,7 @@ def test_bad_gp_settings(kwargs, message):
 class CountingEval:
     """A fake trainer that counts calls (fitness = program size)."""
 
-    calls: list[str] = []
+    calls: ClassVar[list[str]] = []
 
     @staticmethod
     def fn(spec, expression):

@@ -21,7 +21,6 @@ MAX_DEPTH = 200
 _TOKEN = re.compile(
     r"\s*(?:(?P<num>[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)|(?P<name>[A-Za-z_]\w*)|(?P<punct>[(),]))"
 )
-_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 
 def make_constant(value: float) -> gp.Terminal:
@@ -158,8 +157,3 @@ def parse(text: str, pset: gp.PrimitiveSetTyped) -> list:
     if not text.strip():
         raise ValueError("empty reward expression: expected e.g. 'add(x_velocity, -0.5)'")
     return _Parser(text, pset).parse(pset.ret)
-
-
-def is_number(token: str) -> bool:
-    """Whether ``token`` is a float literal the parser accepts."""
-    return _NUMBER.fullmatch(token) is not None
