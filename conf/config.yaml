@@ -5,6 +5,7 @@ defaults:
   - gp: default
   - fitness: default
   - evaluator: processes
+  - logger: wandb
   - optional experiment: null
   - _self_
 

@@ -28,6 +28,7 @@ from revolverl.gp.evolution import Evolution, EvolutionConfig
 from revolverl.gp.operators import GPConfig
 from revolverl.gp.program import RewardProgram, atomic_write_text
 from revolverl.rl.ppo import config_dict
+from revolverl.tracking import Tracker
 
 SHAPE_KEYS = ("min_height", "max_height", "mut_min_height", "mut_max_height", "max_tree_height", "const_range")
 
@@ -98,6 +99,18 @@ def evolve_main(cfg: DictConfig) -> None:
 
     evo = Evolution(task.features, gp, score, seed=int(cfg.seed))
     OmegaConf.save(cfg, out / "config.yaml", resolve=True)
+    tracker = Tracker(
+        str(cfg.logger.mode),
+        out,
+        OmegaConf.to_container(cfg, resolve=True),
+        project=str(cfg.logger.project),
+        name=f"evolve-{task.name}-seed{cfg.seed}",
+        group=cfg.logger.group,
+        tags=list(cfg.logger.tags),
+    )
+
+    def log(stats) -> None:
+        tracker.log({f"gen/{k}": v for k, v in asdict(stats).items()}, step=stats.gen)
 
     # ----- evolve -----
     try:
@@ -106,10 +119,12 @@ def evolve_main(cfg: DictConfig) -> None:
         else:
             evo.initialise()
             evo.save(out / "checkpoint.json", meta)
+            log(evo.logbook[-1])
         bar = tqdm(total=gp.generations, initial=evo.gen, desc=f"evolve {task.name}", unit="gen")
         while not evo.done:
             stats = evo.step()
             evo.save(out / "checkpoint.json", meta)
+            log(stats)
             write_outputs(out, evo, task.name)
             bar.update(1)
             bar.set_postfix(best=f"{stats.best:.4g}", mean=f"{stats.mean:.4g}", hits=stats.cache_hits)
@@ -118,6 +133,8 @@ def evolve_main(cfg: DictConfig) -> None:
         evaluator.close()
     write_outputs(out, evo, task.name)
     best, fitness = evo.best()
+    tracker.summary({"best_fitness": fitness, "best_reward": best.to_infix(), "generations": evo.gen})
+    tracker.finish()
     print(f"best reward for {task.name}: {best.to_infix()}  (fitness {fitness:.4g}) -> {out}")
 
 

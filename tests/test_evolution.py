@@ -156,8 +156,8 @@ def test_serial_and_process_backends_agree():
 
 
 def _evolve(tmp_path, *args, wait=True):
-    cmd = [sys.executable, "recipes/evolve.py", "env=mock", "experiment=quick", "evaluator=serial",
-           "gp.pop=6", "gp.generations=3", "algo.frames=1024", "algo.frames_per_batch=512", *args]  # fmt: skip
+    tiny = ["gp.pop=6", "gp.generations=3", "algo.frames=1024", "algo.frames_per_batch=512", "logger.mode=disabled"]
+    cmd = [sys.executable, "recipes/evolve.py", "env=mock", "experiment=quick", "evaluator=serial", *tiny, *args]
     if not any(a.startswith("hydra.run.dir") for a in args):
         cmd.append(f"hydra.run.dir={tmp_path}")
     if wait:
@@ -213,6 +213,13 @@ def test_evolve_bad_input(tmp_path, args, message):
     assert proc.returncode == 2, proc.stderr[-2000:]
     assert message in proc.stderr and "Traceback" not in proc.stderr
     assert not (tmp_path / "evaluations.jsonl").exists()
+
+
+def test_evolve_tracks_to_an_offline_wandb_run(tmp_path):
+    proc = _evolve(tmp_path, "gp.generations=1", "logger.mode=offline")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    runs = list((tmp_path / "wandb").glob("offline-run-*"))
+    assert len(runs) == 1 and list(runs[0].glob("*.wandb"))
 
 
 def test_evolve_unknown_evaluator(tmp_path):
