@@ -89,7 +89,13 @@ def evolve_main(cfg: DictConfig) -> None:
         worst=float(cfg.fitness.worst),
     )
     combine(0.0, 0.0, spec.mode)  # validates fitness.mode before any training
-    evaluator = Evaluator(spec, str(cfg.evaluator.backend), cfg.evaluator.workers, journal=out / "evaluations.jsonl")
+    evaluator = Evaluator(
+        spec,
+        str(cfg.evaluator.backend),
+        cfg.evaluator.workers,
+        journal=out / "evaluations.jsonl",
+        address=cfg.evaluator.get("address"),
+    )
 
     def score(programs):
         results = evaluator.evaluate(programs)

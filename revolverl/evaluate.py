@@ -7,8 +7,9 @@ Every evaluation is a full PPO training per seed. The evaluator
 * appends one JSON line per result to ``evaluations.jsonl`` (program, key,
   per-seed F_train/F_post, frames, wall time, error) as soon as it is known,
   so a crash loses only the evaluations in flight,
-* runs them on ``serial`` (this process) or ``processes`` (a pool of
-  worker processes, one per core by default).
+* runs them on ``serial`` (this process), ``processes`` (a pool of worker
+  processes, one per core by default) or ``ray`` (an existing cluster at
+  ``address``, or a local Ray it starts itself), one CPU per training.
 
 A training that fails or yields non-finite fitness scores ``worst`` and keeps its error.
 """
@@ -29,7 +30,7 @@ from typing import Any
 
 from revolverl.gp.program import RewardProgram
 
-BACKENDS = ("serial", "processes")
+BACKENDS = ("serial", "processes", "ray")
 
 
 @dataclass
@@ -95,6 +96,13 @@ def evaluate_expression(spec: EvalSpec, expression: str) -> EvalResult:
     return out
 
 
+def _ray_evaluate(spec: EvalSpec, expression: str, fn: Callable[[EvalSpec, str], EvalResult]) -> EvalResult:
+    import torch
+
+    torch.set_num_threads(1)
+    return fn(spec, expression)
+
+
 def _worker_init(threads: int) -> None:
     import torch
 
@@ -106,8 +114,9 @@ class Evaluator:
 
     Args:
         spec: task, PPO settings, seeds and fitness mode shared by every evaluation.
-        backend: ``serial`` or ``processes``.
-        workers: processes for ``processes`` (default: one per core).
+        backend: ``serial``, ``processes`` or ``ray``.
+        workers: processes for ``processes``, CPUs of a local Ray (default: one per core).
+        address: a Ray cluster to connect to (``ray`` only; None starts a local one).
         journal: path of ``evaluations.jsonl`` (None: no journal).
         evaluate_fn: the function scoring one expression (tests substitute a cheap one).
     """
@@ -119,10 +128,11 @@ class Evaluator:
         workers: int | None = None,
         journal: Path | None = None,
         evaluate_fn: Callable[[EvalSpec, str], EvalResult] = evaluate_expression,
+        address: str | None = None,
     ):
         if backend not in BACKENDS:
             raise ValueError(f"unknown evaluator {backend!r}; accepted: {list(BACKENDS)}")
-        self.spec, self.backend, self.evaluate_fn = spec, backend, evaluate_fn
+        self.spec, self.backend, self.evaluate_fn, self.address = spec, backend, evaluate_fn, address
         self.workers = workers or os.cpu_count() or 1
         self.journal = Path(journal) if journal is not None else None
         self.cache: dict[str, EvalResult] = {}
@@ -156,6 +166,9 @@ class Evaluator:
             for expr in expressions:
                 yield self.evaluate_fn(self.spec, expr)
             return
+        if self.backend == "ray":
+            yield from self._run_ray(expressions)
+            return
         if self._pool is None:
             self._pool = ProcessPoolExecutor(
                 self.workers, mp_context=mp.get_context("spawn"), initializer=_worker_init, initargs=(1,)
@@ -165,8 +178,29 @@ class Evaluator:
         for fut in as_completed(futures):
             yield fut.result()
 
+    def _run_ray(self, expressions: list[str]) -> Iterable[EvalResult]:
+        import ray
+
+        if not ray.is_initialized():
+            if self.address:
+                ray.init(address=self.address, log_to_driver=False)
+            else:
+                ray.init(num_cpus=self.workers, include_dashboard=False, log_to_driver=False)
+            self._owns_ray = not self.address
+        task = ray.remote(num_cpus=1)(_ray_evaluate)
+        spec_ref = ray.put(self.spec)
+        pending = [task.remote(spec_ref, e, self.evaluate_fn) for e in expressions]
+        while pending:  # results in completion order, journaled as they come
+            done, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(done[0])
+
     def close(self) -> None:
-        """Shut the worker pool down."""
+        """Shut the worker pool (or the local Ray this evaluator started) down."""
+        if getattr(self, "_owns_ray", False):
+            import ray
+
+            ray.shutdown()
+            self._owns_ray = False
         if self._pool is not None:
             self._pool.shutdown(cancel_futures=True)
             self._pool = None

@@ -225,3 +225,22 @@ def test_evolve_tracks_to_an_offline_wandb_run(tmp_path):
 def test_evolve_unknown_evaluator(tmp_path):
     proc = _evolve(tmp_path, "evaluator=bogus")
     assert proc.returncode != 0 and "Could not find 'evaluator/bogus'" in proc.stderr
+
+
+def test_ray_and_serial_give_the_same_journal(tmp_path):
+    pytest.importorskip("ray")
+    spec = EvalSpec(task="mock", task_options={}, algo=MOCK_ALGO, seeds=[0])
+    features = tasks.get("mock").features
+    programs = [RewardProgram.from_string(t, features) for t in ("x_velocity", "mul(-1.0, ctrl_cost)", "velocity")]
+    serial = Evaluator(spec, "serial", journal=tmp_path / "serial.jsonl")
+    serial.evaluate(programs)
+    ray_ev = Evaluator(spec, "ray", workers=2, journal=tmp_path / "ray.jsonl")
+    try:
+        ray_ev.evaluate(programs)
+    finally:
+        ray_ev.close()
+
+    def table(path):
+        return sorted((r.key, r.expression, r.fitness, r.frames, r.error) for r in read_journal(path))
+
+    assert table(tmp_path / "serial.jsonl") == table(tmp_path / "ray.jsonl")
