@@ -120,6 +120,18 @@ def test_cache_trains_each_canonical_program_once_and_journal_resumes(tmp_path):
     assert len(CountingEval.calls) == 3 and ev2.hits == 1
 
 
+def test_population_seeded_with_duplicates_trains_each_program_once(tmp_path):
+    CountingEval.calls = []
+    spec = EvalSpec(task="toy", task_options={}, algo={}, seeds=[0])
+    ev = Evaluator(spec, "serial", journal=tmp_path / "evaluations.jsonl", evaluate_fn=CountingEval.fn)
+    seeds = [RewardProgram.from_string(t, F) for t in ["add(x, y)", "add(y, x)", "add(x, y)", "mul(y, 1.0)", "y"]]
+    evo = Evolution(F, EvolutionConfig(pop=5, generations=0), lambda ps: [r.fitness for r in ev.evaluate(ps)])
+    evo.initialise(seeds=seeds)
+    assert len(evo.population) == 5
+    assert len(CountingEval.calls) == 2 and ev.hits == 3  # x+y and y, each trained once
+    assert len(read_journal(tmp_path / "evaluations.jsonl")) == 2
+
+
 def test_journal_with_truncated_last_line_is_recovered(tmp_path):
     path = tmp_path / "evaluations.jsonl"
     good = EvalResult(key="k1", expression="x", fitness=1.0)
@@ -157,7 +169,18 @@ def test_serial_and_process_backends_agree():
 
 def _evolve(tmp_path, *args, wait=True):
     tiny = ["gp.pop=6", "gp.generations=3", "algo.frames=1024", "algo.frames_per_batch=512", "logger.mode=disabled"]
-    cmd = [sys.executable, "recipes/evolve.py", "env=mock", "experiment=quick", "evaluator=serial", *tiny, *args]
+    flags = [a for a in args if a.startswith("-")]
+    args = [a for a in args if not a.startswith("-")]
+    cmd = [
+        sys.executable,
+        "recipes/evolve.py",
+        *flags,
+        "env=mock",
+        "experiment=quick",
+        "evaluator=serial",
+        *tiny,
+        *args,
+    ]
     if not any(a.startswith("hydra.run.dir") for a in args):
         cmd.append(f"hydra.run.dir={tmp_path}")
     if wait:
@@ -220,6 +243,13 @@ def test_evolve_tracks_to_an_offline_wandb_run(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     runs = list((tmp_path / "wandb").glob("offline-run-*"))
     assert len(runs) == 1 and list(runs[0].glob("*.wandb"))
+
+
+def test_evolve_multirun(tmp_path):
+    proc = _evolve(tmp_path, "-m", "seed=0,1", "gp.generations=1", f"hydra.sweep.dir={tmp_path}")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    runs = sorted(p.parent for p in tmp_path.glob("*/best_reward.json"))
+    assert [p.name for p in runs] == ["0_mock_seed0", "1_mock_seed1"]
 
 
 def test_evolve_unknown_evaluator(tmp_path):
