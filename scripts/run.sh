@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
-# Install everything into ./.venv (scripts/setup.sh) and run the main job.
-# Today that is one PPO training with the train recipe; arguments are Hydra overrides, e.g.
-#   bash scripts/run.sh env=taxi "reward='expr:-1.0'" algo.frames=1000000
-# With no arguments: CartPole, original reward, the quick budget (about a minute on 2 CPU cores).
+# Install everything into ./.venv (scripts/setup.sh) and run the main job: an evolve run.
+# Arguments are Hydra overrides of recipes/evolve.py, e.g.
+#   bash scripts/run.sh env=taxi experiment=quick
+#   bash scripts/run.sh env=ant gp.pop=50
+# With no arguments: CartPole on the quick budget (8 programs, 4 generations, 50k frames each;
+# about 5 minutes on 2 CPU cores).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 if [ "$#" -eq 0 ]; then
   set -- env=cartpole experiment=quick
 fi
-exec .venv/bin/python recipes/train.py "$@"
+exec .venv/bin/python recipes/evolve.py "$@"

@@ -3,7 +3,7 @@
 env:
   name: cartpole
   options: {}            # task factory options
-  quick_frames: 100000   # algo.frames under experiment=quick
+  quick_frames: 50000    # algo.frames under experiment=quick
 algo:                    # CartPole's PPO settings (RL Baselines3 Zoo's tuned ones; same for every reward)
   num_envs: 8
   frames_per_batch: 256  # 32 steps x 8 envs
