@@ -104,7 +104,8 @@ def evolve_main(cfg: DictConfig) -> None:
         return [r.fitness for r in results]
 
     evo = Evolution(task.features, gp, score, seed=int(cfg.seed))
-    OmegaConf.save(cfg, out / "config.yaml", resolve=True)
+    if not cfg.resume:  # a resumed run keeps the config it started with
+        OmegaConf.save(cfg, out / "config.yaml", resolve=True)
     tracker = Tracker(
         str(cfg.logger.mode),
         out,

@@ -69,6 +69,7 @@ def test_checkpoint_resume_continues_exactly(tmp_path):
         (json.dumps({"format": "other"}), {"task": "toy"}, "not a RevolveRL checkpoint"),
         (json.dumps({"format": "revolverl.checkpoint", "version": 7}), {"task": "toy"}, "format version 7"),
         (None, {"task": "taxi"}, "is from task 'toy', not 'taxi'"),
+        (None, {"task": "toy", "seed": 5}, "is from seed None, not 5"),
     ],
 )
 def test_bad_checkpoints(tmp_path, content, meta, message):

@@ -226,7 +226,7 @@ class Evolution:
                 f"checkpoint {str(path)!r} has format version {data.get('version')!r}; "
                 f"this RevolveRL reads version {CHECKPOINT_VERSION}"
             )
-        for key in ("task",):
+        for key in ("task", "seed"):  # the seed also fixes the training seeds of the journal
             if data["meta"].get(key) != meta.get(key):
                 raise ValueError(
                     f"checkpoint {str(path)!r} is from {key} {data['meta'].get(key)!r}, not {meta.get(key)!r}"
