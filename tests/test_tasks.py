@@ -17,7 +17,7 @@ PAPER_TASKS = [
 
 
 def test_registry_has_every_paper_task():
-    assert sorted(PAPER_TASKS) == tasks.names()
+    assert set(PAPER_TASKS) <= set(tasks.names())
 
 
 def test_unknown_task_lists_accepted():
@@ -47,7 +47,7 @@ def _program_over(task) -> RewardProgram:
     return RewardProgram.from_string(expr, task.features)
 
 
-@pytest.mark.parametrize("name", PAPER_TASKS)
+@pytest.mark.parametrize("name", tasks.names())  # every registered task, a new one included
 def test_task_env_specs_and_random_steps(name):
     task = tasks.get(name)
     program = _program_over(task)
