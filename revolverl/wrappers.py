@@ -20,7 +20,7 @@ import torch
 
 from revolverl import tasks
 from revolverl.gp.program import RewardProgram
-from revolverl.tasks.base import StepBatch, Task
+from revolverl.tasks.base import StepBatch, Task, aggregate
 
 
 class EvolvedRewardWrapper(gym.Wrapper):
@@ -49,8 +49,7 @@ class EvolvedRewardWrapper(gym.Wrapper):
         self._acc = 0.0
 
     def _read(self, info: dict) -> dict[str, np.ndarray]:
-        extra = self.task.read_extra(self.env)
-        return {k: np.array([float(info.get(k, extra.get(k, 0.0)))]) for k in self.task.info_keys}
+        return {k: np.array([v]) for k, v in self.task.read_info(self.env, info).items()}
 
     def reset(self, **kwargs: Any):
         obs, info = self.env.reset(**kwargs)
@@ -76,13 +75,7 @@ class EvolvedRewardWrapper(gym.Wrapper):
         }
         new_reward = float(self.program(feats, batch_shape=(1,))[0])
         term = float(self.task.metric_term(b)[0]) * self.task.metric.scale
-        mode = self.task.metric.mode
-        if mode == "sum":
-            self._acc += term
-        elif mode == "last":
-            self._acc = term
-        else:
-            self._acc += (term - self._acc) / self._elapsed[0]
+        self._acc = aggregate(self.task.metric.mode, self._acc, term, int(self._elapsed[0]))
         info = dict(info)
         info["original_reward"] = float(reward)
         if terminated or truncated:

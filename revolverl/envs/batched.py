@@ -101,9 +101,8 @@ class TaskEnv(EnvBase):
         self._needs_seed[:] = True
 
     def _read_info(self, i: int, info: dict) -> None:
-        extra = self.task.read_extra(self.envs[i])
-        for k, arr in self._info.items():
-            arr[i] = float(info.get(k, extra.get(k, 0.0)))
+        for k, v in self.task.read_info(self.envs[i], info).items():
+            self._info[k][i] = v
 
     def _output(self, b: StepBatch, reward, terminated, truncated) -> TensorDictBase:
         task, e = self.task, self.batch_size

@@ -18,7 +18,7 @@ from torchrl.data import Composite, Unbounded
 from torchrl.envs.transforms import Transform
 
 from revolverl.gp.program import RewardProgram
-from revolverl.tasks.base import METRIC_MODES, Metric, Task
+from revolverl.tasks.base import METRIC_MODES, Metric, Task, aggregate
 
 REWARD_KINDS = ("original", "no_penalty", "program")
 
@@ -134,18 +134,14 @@ class EpisodeStat(Transform):
         if self.scale != 1.0:
             value = value * self.scale
         out_key = self.out_keys[0]
-        if self.mode == "last":
-            next_tensordict.set(out_key, value)
-            return next_tensordict
         prev = tensordict.get(out_key, None)
         if prev is None:
             prev = torch.zeros_like(value)
-        if self.mode == "sum":
-            next_tensordict.set(out_key, prev + value)
-        else:
+        count = None
+        if self.mode == "mean":
             count = tensordict.get(self._state[1], torch.zeros_like(value)) + 1
             next_tensordict.set(self._state[1], count)
-            next_tensordict.set(out_key, prev + (value - prev) / count)
+        next_tensordict.set(out_key, aggregate(self.mode, prev, value, count))
         return next_tensordict
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:

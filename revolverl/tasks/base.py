@@ -48,6 +48,16 @@ class StepBatch:
     elapsed: np.ndarray
 
 
+def aggregate(mode: str, prev, value, count):
+    """One step of an episode statistic: ``sum``, running ``mean`` (``count`` steps so far, this one
+    included) or ``last``. Works on floats and tensors alike."""
+    if mode == "sum":
+        return prev + value
+    if mode == "mean":
+        return prev + (value - prev) / count
+    return value
+
+
 @dataclass
 class Metric:
     """How the per-step metric terms of an episode make M: ``scale * agg(terms)``."""
@@ -142,8 +152,13 @@ class Task:
         return np.asarray(raw, dtype=np.float64).reshape(len(raw), -1)[:, : len(self.obs_names)]
 
     def read_extra(self, env: gym.Env) -> dict[str, float]:
-        """Values read off the env itself after a step (e.g. ``is_healthy``)."""
+        """Values read off the env itself after a step (a hook for quantities not in ``info``)."""
         return {}
+
+    def read_info(self, env: gym.Env, info: dict) -> dict[str, float]:
+        """The :attr:`info_keys` of one env after a reset or step (0.0 where absent, e.g. at reset)."""
+        extra = self.read_extra(env)
+        return {k: float(info.get(k, extra.get(k, 0.0))) for k in self.info_keys}
 
     def info_values(self, b: StepBatch) -> dict[str, np.ndarray]:
         """The :attr:`info_features` for a batch."""
