@@ -103,10 +103,21 @@ def _ray_evaluate(spec: EvalSpec, expression: str, fn: Callable[[EvalSpec, str],
     return fn(spec, expression)
 
 
-def _worker_init(threads: int) -> None:
+def _exit_with_parent(parent: int) -> None:
+    # a pool worker outlives a killed parent and would finish its training for nothing
+    while True:
+        time.sleep(1.0)
+        if os.getppid() != parent:
+            os._exit(1)
+
+
+def _worker_init(threads: int, parent: int) -> None:
+    import threading
+
     import torch
 
     torch.set_num_threads(threads)
+    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
 
 
 class Evaluator:
@@ -171,7 +182,7 @@ class Evaluator:
             return
         if self._pool is None:
             self._pool = ProcessPoolExecutor(
-                self.workers, mp_context=mp.get_context("spawn"), initializer=_worker_init, initargs=(1,)
+                self.workers, mp_context=mp.get_context("spawn"), initializer=_worker_init, initargs=(1, os.getpid())
             )
         futures = [self._pool.submit(self.evaluate_fn, self.spec, e) for e in expressions]
         # results in completion order: each is journaled as soon as it is known

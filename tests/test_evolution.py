@@ -275,3 +275,19 @@ def test_ray_and_serial_give_the_same_journal(tmp_path):
         return sorted((r.key, r.expression, r.fitness, r.frames, r.error) for r in read_journal(path))
 
     assert table(tmp_path / "serial.jsonl") == table(tmp_path / "ray.jsonl")
+
+
+def test_pool_workers_exit_when_the_evolve_process_is_killed(tmp_path):
+    import psutil
+
+    p = _evolve(tmp_path, "evaluator=processes", "evaluator.workers=2", "gp.generations=5", wait=False)
+    deadline = time.time() + 120
+    children = []
+    while time.time() < deadline and len(children) < 2:
+        children = psutil.Process(p.pid).children(recursive=True)
+        time.sleep(0.5)
+    assert len(children) >= 2, "the pool did not start"
+    os.kill(p.pid, signal.SIGKILL)
+    p.wait()
+    _, alive = psutil.wait_procs(children, timeout=15)
+    assert not alive, [c.pid for c in alive]
