@@ -52,10 +52,15 @@ def write_json(path: Path, data: dict) -> None:
     atomic_write_text(path, json.dumps(data, indent=2, default=float) + "\n")
 
 
-def write_curve(path: Path, rows: list[tuple]) -> None:
+def write_csv(path: Path, header: list[str], rows: list) -> None:
+    """Write a CSV atomically (temp file, then rename)."""
     tmp = path.with_suffix(".csv.tmp")
     with tmp.open("w", newline="") as fh:
         writer = csv.writer(fh)
-        writer.writerow(["frames", "mean_fitness", "mean_original_return", "mean_program_return"])
+        writer.writerow(header)
         writer.writerows(rows)
     tmp.replace(path)
+
+
+def write_curve(path: Path, rows: list[tuple]) -> None:
+    write_csv(path, ["frames", "mean_fitness", "mean_original_return", "mean_program_return"], rows)

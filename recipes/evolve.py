@@ -12,12 +12,11 @@ it finishes), ``checkpoint.json`` (after every generation), ``logbook.csv``,
 
 from __future__ import annotations
 
-import csv
 from dataclasses import asdict
 from pathlib import Path
 
 import hydra
-from _common import UserError, make_ppo, make_task, run_cleanly, write_json
+from _common import UserError, make_ppo, make_task, run_cleanly, write_csv, write_json
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
@@ -48,12 +47,7 @@ def make_gp(cfg: DictConfig) -> EvolutionConfig:
 
 def write_outputs(out: Path, evo: Evolution, task_name: str) -> None:
     rows = [asdict(s) for s in evo.logbook]
-    tmp = out / "logbook.csv.tmp"
-    with tmp.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    tmp.replace(out / "logbook.csv")
+    write_csv(out / "logbook.csv", list(rows[0]), [list(r.values()) for r in rows])
     best, fitness = evo.best()
     best.save(out / "best_reward.json", fitness=fitness, task=task_name, run=str(out), generation=evo.gen)
     programs = [(RewardProgram(ind, evo.features), ind.fitness.values[0]) for ind in evo.hof]
