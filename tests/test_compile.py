@@ -149,3 +149,25 @@ def test_result_is_on_the_input_device_and_writable():
     assert out.tolist() == [2.0, 1.5, 1.5]
     if torch.cuda.is_available():
         assert p({"a": torch.zeros(3, device="cuda")}).device.type == "cuda"
+
+
+def test_repeated_cpu_calls_take_the_fast_path_with_the_same_results():
+    # after the first call the assembly exists and calls skip the general checks; every
+    # input layout the general path accepts must give the same values on the fast path
+    p = RewardProgram.from_string(
+        "if_float(flag, div(a, b), sub(a, mul(b, 3.0)))", {"a": float, "b": float, "flag": bool}
+    )
+    a, b, flag = torch.randn(6, 5), torch.randn(6, 5), torch.rand(6, 5) < 0.5
+    cases = [
+        {"a": a, "b": b, "flag": flag},
+        {"a": a.unsqueeze(-1), "b": b.unsqueeze(-1), "flag": flag.unsqueeze(-1)},
+        {"a": a.T, "b": b.T, "flag": flag.T},  # non-contiguous
+        {"a": a[:, ::2], "b": b[:, ::2], "flag": flag[:, ::2]},
+        {"a": a.clone().requires_grad_(), "b": b, "flag": flag},
+        {"a": a, "b": b.double(), "flag": flag.float()},  # other dtypes: the general path converts
+    ]
+    for inputs in cases:
+        want = p(inputs, backend="torch")
+        first, again = p(inputs), p(inputs)
+        assert torch.equal(first, want) and torch.equal(again, want)
+        assert again.shape == want.shape == inputs["flag"].shape[: want.dim()]

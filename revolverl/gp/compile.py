@@ -180,6 +180,10 @@ class CompiledProgram:
         Returns:
             float32 tensor of shape ``[*B]``, finite, on the device of the inputs.
         """
+        if batch_shape is None and (backend == "auto" or backend == "numba"):
+            fast = self._call_numba_fast(inputs, dtype)
+            if fast is not None:
+                return fast
         if backend not in BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; accepted: {list(BACKENDS)}")
         if dtype not in _NP_DTYPES:
@@ -227,6 +231,37 @@ class CompiledProgram:
             flat[k] = a if a.ndim == 1 else a.reshape(n)
         out = assembly(flat, n, _NP_DTYPES[dtype])
         return torch.from_numpy(out if len(batch_shape) == 1 else out.reshape(tuple(batch_shape)))
+
+    def _call_numba_fast(self, inputs: Mapping[str, torch.Tensor], dtype: torch.dtype) -> torch.Tensor | None:
+        """The common CPU case with few Python steps, or None to take the general path.
+
+        It applies when every used feature is a CPU tensor without grad, of the
+        program's dtype (bool features: ``torch.bool``), all of one shape.
+        """
+        assembly = self._assembly.get(dtype)
+        if assembly is None or not self.used:
+            return None
+        np_dtype = _NP_DTYPES[dtype]
+        flat, shape = {}, None
+        for name in self.used:
+            t = inputs.get(name)
+            if t is None or t.dtype is not (torch.bool if self.features[name] is bool else dtype):
+                return None
+            try:
+                a = t.numpy()  # raises for grad-tracking or non-CPU tensors
+            except (RuntimeError, TypeError):
+                return None
+            if shape is None:
+                shape = a.shape
+            elif a.shape != shape:
+                return None
+            flat[name] = a
+        if len(shape) != 1:
+            if len(shape) >= 2 and shape[-1] == 1:
+                shape = shape[:-1]
+            flat = {k: a.reshape(-1) for k, a in flat.items()}
+        out = assembly(flat, flat[self.used[0]].shape[0], np_dtype)
+        return torch.from_numpy(out if len(shape) == 1 else out.reshape(shape))
 
 
 def _run_torch(plan: list[tuple], values: dict[str, torch.Tensor]) -> torch.Tensor:

@@ -109,7 +109,7 @@ class Assembly:
     """A postfix plan (see :mod:`revolverl.gp.compile`) assembled into register-machine code.
 
     Features and constants get registers of their own, filled before the run;
-    the result of an operation reuses the register of a temporary it consumed.
+    the result of an operation goes to a free temporary register other than its operands'.
 
     Attributes:
         code: int64 ``[n_instr, 5]`` instructions (op, dst, a, b, c).
@@ -158,11 +158,13 @@ class Assembly:
                 name = "div" if kind == _DIV else payload
             args = stack[-arity:]
             del stack[-arity:]
+            # the destination is taken before the operands' temporaries are freed: a loop whose
+            # output aliases an input defeats LLVM's vectoriser (its overlap check fails), 2-4x slower
+            out_bank = "f" if name in ("add", "sub", "mul", "div", "if_float") else "b"
+            dst = free[out_bank].pop() if free[out_bank] else fresh(out_bank)
             for bank, reg, is_temp in args:
                 if is_temp:
                     free[bank].append(reg)
-            out_bank = "f" if name in ("add", "sub", "mul", "div", "if_float") else "b"
-            dst = free[out_bank].pop() if free[out_bank] else fresh(out_bank)
             regs = [r for _, r, _ in args]
             if arity == 3:  # if_*(cond, then, else): a=then, b=else, c=cond
                 code.append((OPCODES[name], dst, regs[1], regs[2], regs[0]))
