@@ -1,0 +1,46 @@
+"""Evaluation of rewards as in the paper: TAC, permutation tests, learning-curve metrics and plots.
+
+Plain functions over arrays and files a run wrote; nothing here imports hydra or trains anything.
+"""
+
+from revolverl.analysis.curves import (
+    CurveBand,
+    align_curves,
+    curve_band,
+    final_performance,
+    frames_to_threshold,
+    moving_average,
+    stability,
+)
+from revolverl.analysis.plots import (
+    plot_generations,
+    plot_learning_curves,
+    plot_tac,
+    plot_tree_sizes,
+    plot_violins,
+)
+from revolverl.analysis.stats import ConfidenceInterval, PermutationResult, bootstrap_ci, mean_ci, permutation_test
+from revolverl.analysis.tac import TAC_METHODS, tac, tac_by_reward
+
+__all__ = [
+    "TAC_METHODS",
+    "ConfidenceInterval",
+    "CurveBand",
+    "PermutationResult",
+    "align_curves",
+    "bootstrap_ci",
+    "curve_band",
+    "final_performance",
+    "frames_to_threshold",
+    "mean_ci",
+    "moving_average",
+    "permutation_test",
+    "plot_generations",
+    "plot_learning_curves",
+    "plot_tac",
+    "plot_tree_sizes",
+    "plot_violins",
+    "stability",
+    "tac",
+    "tac_by_reward",
+]

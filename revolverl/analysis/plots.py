@@ -1,0 +1,345 @@
+"""PNG figures for comparisons and evolve runs: learning curves, control-cost violins, TAC bars, GP progress.
+
+Figures are built with matplotlib's object API on the Agg canvas (``matplotlib.figure.Figure``),
+never through ``pyplot``: nothing opens a window, no global backend is switched (a notebook
+importing this keeps its own), and no figure lingers in pyplot's registry. Files are written
+atomically (temp file + rename), like every other run output.
+
+Each ``plot_*`` returns the path it wrote; with ``return_fig=True`` it returns ``(path, figure)``
+so callers (and tests) can inspect the axes.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import asdict, is_dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Patch
+from numpy.typing import ArrayLike
+
+from revolverl.analysis.curves import Curve, curve_band
+from revolverl.analysis.stats import mean_ci
+
+__all__ = ["plot_generations", "plot_learning_curves", "plot_tac", "plot_tree_sizes", "plot_violins"]
+
+PlotResult = Path | tuple[Path, Figure]
+
+
+def _figure(figsize: tuple[float, float]) -> Figure:
+    fig = Figure(figsize=figsize, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig: Figure, path: str | os.PathLike[str], dpi: int, return_fig: bool) -> PlotResult:
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fmt = out.suffix.lstrip(".").lower() or "png"
+    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
+    try:
+        fig.savefig(tmp, format=fmt, dpi=dpi)
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return (out, fig) if return_fig else out
+
+
+def _colors(n: int) -> list[Any]:
+    # tab10 while it lasts, then a continuous map so many rewards stay distinguishable
+    if n <= 10:
+        return [f"C{i}" for i in range(n)]
+    from matplotlib import colormaps
+
+    cmap = colormaps["viridis"]
+    return [cmap(i / max(n - 1, 1)) for i in range(n)]
+
+
+def _non_empty(mapping: Mapping[str, Any], what: str) -> None:
+    if len(mapping) == 0:
+        raise ValueError(f"{what} is empty: nothing to plot")
+
+
+def plot_learning_curves(
+    curves_by_reward: Mapping[str, Sequence[Curve]],
+    path: str | os.PathLike[str],
+    *,
+    confidence: float = 0.95,
+    n_points: int = 200,
+    smooth: int = 1,
+    title: str = "Learning curves",
+    xlabel: str = "training frames",
+    ylabel: str = "episodic fitness",
+    figsize: tuple[float, float] = (7.0, 4.5),
+    dpi: int = 120,
+    return_fig: bool = False,
+) -> PlotResult:
+    """Mean over seeds with a confidence band, one line per reward.
+
+    Args:
+        curves_by_reward: reward name -> one ``(frames, values)`` curve per seed.
+        path: PNG file to write.
+        confidence: band level (Student t over seeds); one seed draws the mean only.
+        n_points: grid points per curve (see :func:`revolverl.analysis.curves.align_curves`).
+        smooth: trailing moving-average window over each seed's episodes (1 = raw).
+        title: figure title.
+        xlabel: x-axis label.
+        ylabel: y-axis label.
+        figsize: figure size in inches.
+        dpi: resolution.
+        return_fig: also return the figure.
+
+    Returns:
+        The path written, or ``(path, figure)`` with ``return_fig``.
+    """
+    _non_empty(curves_by_reward, "curves_by_reward")
+    fig = _figure(figsize)
+    ax = fig.add_subplot()
+    for color, (name, curves) in zip(_colors(len(curves_by_reward)), curves_by_reward.items(), strict=True):
+        band = curve_band(curves, confidence=confidence, n_points=n_points, smooth=smooth)
+        ax.plot(band.frames, band.mean, color=color, label=f"{name} (n={len(curves)})")
+        if np.isfinite(band.low).any():
+            ax.fill_between(band.frames, band.low, band.high, color=color, alpha=0.25, linewidth=0)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(f"{title} (mean ± {confidence:.0%} CI)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best")
+    return _save(fig, path, dpi, return_fig)
+
+
+def plot_violins(
+    values_by_reward: Mapping[str, ArrayLike],
+    path: str | os.PathLike[str],
+    *,
+    ylabel: str = "episode control cost",
+    xlabel: str = "reward",
+    title: str = "Control cost per episode",
+    figsize: tuple[float, float] = (6.0, 4.5),
+    dpi: int = 120,
+    return_fig: bool = False,
+) -> PlotResult:
+    """One violin (with median) per reward, e.g. the per-episode control cost of the trained policies.
+
+    A reward whose values are all equal (or that has a single episode) has no density to draw; it is
+    shown as a median marker only. NaN values are dropped.
+
+    Args:
+        values_by_reward: reward name -> per-episode values (all seeds' evaluation episodes pooled).
+        path: PNG file to write.
+        ylabel: y-axis label.
+        xlabel: x-axis label.
+        title: figure title.
+        figsize: figure size in inches.
+        dpi: resolution.
+        return_fig: also return the figure.
+
+    Returns:
+        The path written, or ``(path, figure)`` with ``return_fig``.
+
+    Raises:
+        ValueError: if the mapping is empty or a reward has no finite value (named).
+    """
+    _non_empty(values_by_reward, "values_by_reward")
+    data = []
+    for name, vals in values_by_reward.items():
+        arr = np.asarray(vals, dtype=np.float64).ravel()
+        arr = arr[np.isfinite(arr)]
+        if arr.size == 0:
+            raise ValueError(f"reward {name!r} has no finite values to plot")
+        data.append(arr)
+    colors = _colors(len(data))
+    fig = _figure(figsize)
+    ax = fig.add_subplot()
+    pos = np.arange(1, len(data) + 1)
+    spread = [i for i, arr in enumerate(data) if np.ptp(arr) > 0]
+    if spread:
+        parts = ax.violinplot([data[i] for i in spread], positions=pos[spread], showmedians=True, showextrema=True)
+        for i, body in zip(spread, parts["bodies"], strict=True):
+            body.set_facecolor(colors[i])
+            body.set_edgecolor("black")
+            body.set_alpha(0.6)
+        for key in ("cmedians", "cmins", "cmaxes", "cbars"):
+            parts[key].set_color("black")
+    for i, arr in enumerate(data):
+        if i not in spread:
+            ax.plot([pos[i]], [np.median(arr)], marker="_", markersize=30, color=colors[i])
+    names = list(values_by_reward)
+    ax.set_xticks(pos, names)
+    ax.set_xlim(0.4, len(data) + 0.6)  # median-only markers do not widen the limits by themselves
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(axis="y", alpha=0.3)
+    handles = [
+        Patch(facecolor=c, edgecolor="black", label=f"{n} (n={a.size})")
+        for c, n, a in zip(colors, names, data, strict=True)
+    ]
+    ax.legend(handles=handles, loc="best")
+    return _save(fig, path, dpi, return_fig)
+
+
+def plot_tac(
+    tac_by_reward: Mapping[str, float | Sequence[float]],
+    path: str | os.PathLike[str],
+    *,
+    title: str = "Task Alignment Coefficient",
+    xlabel: str = "reward",
+    ylabel: str = "TAC",
+    confidence: float = 0.95,
+    figsize: tuple[float, float] = (6.0, 4.5),
+    dpi: int = 120,
+    return_fig: bool = False,
+) -> PlotResult:
+    """Bar chart of TAC per reward, value written on each bar.
+
+    A reward maps to one TAC, or to one TAC per seed; then the bar is the mean with a Student-t error
+    bar (clipped to [-1, 1]) and the seeds as dots. A ``nan`` TAC (constant returns) gets no bar and the label "n/a".
+
+    Args:
+        tac_by_reward: reward name -> TAC, or a sequence of per-seed TACs.
+        path: PNG file to write.
+        title: figure title.
+        xlabel: x-axis label.
+        ylabel: y-axis label.
+        confidence: error-bar level for per-seed TACs.
+        figsize: figure size in inches.
+        dpi: resolution.
+        return_fig: also return the figure.
+
+    Returns:
+        The path written, or ``(path, figure)`` with ``return_fig``.
+    """
+    _non_empty(tac_by_reward, "tac_by_reward")
+    names = list(tac_by_reward)
+    colors = _colors(len(names))
+    fig = _figure(figsize)
+    ax = fig.add_subplot()
+    for i, (name, value) in enumerate(tac_by_reward.items()):
+        seeds = np.atleast_1d(np.asarray(value, dtype=np.float64))
+        ci = mean_ci(seeds, confidence=confidence)
+        height = float(ci.mean)
+        err = None
+        low, high = max(float(ci.low), -1.0), min(float(ci.high), 1.0)  # a t-interval can leave TAC's range
+        if seeds.size > 1 and math.isfinite(low):
+            err = [[height - low], [high - height]]
+        shown = height if math.isfinite(height) else 0.0
+        ax.bar(i, shown, color=colors[i], yerr=err, capsize=4, edgecolor="black", label=name)
+        if seeds.size > 1:
+            ax.plot(np.full(seeds.size, i), seeds, "k.", alpha=0.6)
+        text = f"{height:.3f}" if math.isfinite(height) else "n/a"
+        # label beyond the error bar and the seed dots, on the side the bar points to
+        ends = [shown, *seeds[np.isfinite(seeds)]]
+        if err is not None:
+            ends += [low, high]
+        anchor, offset = (max(ends), 3) if shown >= 0 else (min(ends), -12)
+        ax.annotate(text, (i, anchor), xytext=(0, offset), textcoords="offset points", ha="center")
+    ax.set_xticks(range(len(names)), names)
+    ax.axhline(0.0, color="black", linewidth=0.8)
+    ax.set_ylim(-1.15, 1.15)  # room for the value labels at +-1
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(loc="best")
+    return _save(fig, path, dpi, return_fig)
+
+
+def _logbook_columns(rows: Iterable[Mapping[str, Any] | Any], keys: Sequence[str]) -> dict[str, np.ndarray]:
+    """Columns of logbook rows (dicts or dataclass instances such as ``GenerationStats``)."""
+    table = [asdict(r) if is_dataclass(r) and not isinstance(r, type) else dict(r) for r in rows]
+    if not table:
+        raise ValueError("logbook_rows is empty: nothing to plot")
+    for i, row in enumerate(table):
+        missing = [k for k in keys if k not in row]
+        if missing:
+            raise ValueError(f"logbook row {i} lacks {', '.join(missing)}; rows need {', '.join(keys)}")
+    return {k: np.array([float(row[k]) for row in table]) for k in keys}
+
+
+def plot_generations(
+    logbook_rows: Iterable[Mapping[str, Any] | Any],
+    path: str | os.PathLike[str],
+    *,
+    title: str = "Fitness per generation",
+    ylabel: str = "fitness (F_total)",
+    figsize: tuple[float, float] = (7.0, 4.5),
+    dpi: int = 120,
+    return_fig: bool = False,
+) -> PlotResult:
+    """GP progress: best and mean fitness per generation, with a mean ± std band of the population.
+
+    Args:
+        logbook_rows: logbook rows with ``gen``, ``best``, ``mean``, ``std`` (``logbook.csv`` rows as dicts,
+            or ``GenerationStats`` instances).
+        path: PNG file to write.
+        title: figure title.
+        ylabel: y-axis label.
+        figsize: figure size in inches.
+        dpi: resolution.
+        return_fig: also return the figure.
+
+    Returns:
+        The path written, or ``(path, figure)`` with ``return_fig``.
+
+    Raises:
+        ValueError: if there are no rows or a row lacks a needed column (named).
+    """
+    col = _logbook_columns(logbook_rows, ("gen", "best", "mean", "std"))
+    fig = _figure(figsize)
+    ax = fig.add_subplot()
+    gen = col["gen"]
+    (best,) = ax.plot(gen, col["best"], color="C3", marker=".", label="best")
+    (mean,) = ax.plot(gen, col["mean"], color="C0", marker=".", label="population mean")
+    spread = ax.fill_between(gen, col["mean"] - col["std"], col["mean"] + col["std"], color="C0", alpha=0.2)
+    spread.set_label("mean ± std")
+    ax.set_xlabel("generation")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(handles=[best, mean, spread], loc="best")
+    return _save(fig, path, dpi, return_fig)
+
+
+def plot_tree_sizes(
+    logbook_rows: Iterable[Mapping[str, Any] | Any],
+    path: str | os.PathLike[str],
+    *,
+    title: str = "Program size per generation",
+    figsize: tuple[float, float] = (7.0, 4.5),
+    dpi: int = 120,
+    return_fig: bool = False,
+) -> PlotResult:
+    """Mean and largest program (tree node count) per generation: shows bloat or its absence.
+
+    Args:
+        logbook_rows: logbook rows with ``gen``, ``size_mean``, ``size_max``.
+        path: PNG file to write.
+        title: figure title.
+        figsize: figure size in inches.
+        dpi: resolution.
+        return_fig: also return the figure.
+
+    Returns:
+        The path written, or ``(path, figure)`` with ``return_fig``.
+
+    Raises:
+        ValueError: if there are no rows or a row lacks a needed column (named).
+    """
+    col = _logbook_columns(logbook_rows, ("gen", "size_mean", "size_max"))
+    fig = _figure(figsize)
+    ax = fig.add_subplot()
+    ax.plot(col["gen"], col["size_mean"], color="C0", marker=".", label="mean size")
+    ax.plot(col["gen"], col["size_max"], color="C1", marker=".", linestyle="--", label="max size")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("tree size (nodes)")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best")
+    return _save(fig, path, dpi, return_fig)

@@ -1,0 +1,224 @@
+"""Significance and uncertainty: a vectorised two-sample permutation test and confidence intervals over seeds.
+
+The paper compares episodic fitness under an evolved reward with that under the
+original reward by a permutation test with 10^5 permutations (Sec. VI-D). Here the
+permutations are drawn in chunks as rows of one array (``Generator.permuted`` on a
+tiled copy of the pooled sample), so there is no Python loop per permutation and
+memory stays bounded whatever ``n`` is.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy import stats as _sps
+
+__all__ = ["ConfidenceInterval", "PermutationResult", "bootstrap_ci", "mean_ci", "permutation_test"]
+
+# elements of one chunk of permutations (rows x pooled size): 2^22 float64 = 32 MiB
+_CHUNK_ELEMENTS = 1 << 22
+
+
+@dataclass(frozen=True)
+class PermutationResult:
+    """Outcome of :func:`permutation_test`.
+
+    Attributes:
+        statistic: the observed difference of means, ``mean(a) - mean(b)``.
+        pvalue: two-sided Monte Carlo p-value, ``(count + 1) / (n_permutations + 1)`` where ``count`` is
+            the number of permutations whose ``|difference|`` is at least the observed one.
+        n_permutations: random permutations drawn.
+        count: permutations at least as extreme as the observation.
+    """
+
+    statistic: float
+    pvalue: float
+    n_permutations: int
+    count: int
+
+
+@dataclass(frozen=True)
+class ConfidenceInterval:
+    """A point estimate with its interval; floats for 1-D input, arrays for N-D input.
+
+    Attributes:
+        mean: the estimate (sample mean).
+        low: lower bound.
+        high: upper bound.
+        n: number of values the estimate used (per position for N-D input).
+        confidence: the interval's confidence level.
+    """
+
+    mean: float | np.ndarray
+    low: float | np.ndarray
+    high: float | np.ndarray
+    n: int | np.ndarray
+    confidence: float
+
+
+def _sample(values: ArrayLike, name: str) -> np.ndarray:
+    arr = np.asarray(values, dtype=np.float64).ravel()
+    if arr.size == 0:
+        raise ValueError(f"{name} is empty; a permutation test needs at least one value per sample")
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        raise ValueError(f"{name} has a non-finite value {float(arr[bad[0]])} at index {int(bad[0])}")
+    return arr
+
+
+def _check_confidence(confidence: float) -> None:
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
+
+
+def permutation_test(
+    a: ArrayLike,
+    b: ArrayLike,
+    n: int = 100_000,
+    seed: int | np.random.Generator | None = None,
+) -> PermutationResult:
+    """Two-sided two-sample permutation test of the difference of means.
+
+    Under the null hypothesis the labels "a" and "b" are exchangeable, so the pooled values are
+    shuffled ``n`` times and the difference of means recomputed for each shuffle.
+
+    The p-value uses the ``(count + 1) / (n + 1)`` convention: the observed labelling counts as one
+    of the permutations, so the p-value is never 0 (the smallest is ``1 / (n + 1)``) and the test stays
+    valid (its false-positive rate is at most the level) with a finite number of random permutations.
+    A permutation counts when ``|mean diff| >= |observed|`` up to a tolerance of 1e-9 times the data's
+    scale, so permutations that tie with the observation (common with integer returns) are not lost
+    to float rounding.
+
+    Args:
+        a: first sample (e.g. per-episode fitness under the evolved reward); flattened.
+        b: second sample (e.g. under the original reward); flattened.
+        n: number of random permutations.
+        seed: seed or ``numpy.random.Generator``; the same seed gives the same p-value.
+
+    Returns:
+        A :class:`PermutationResult` with ``statistic = mean(a) - mean(b)`` and the two-sided ``pvalue``.
+
+    Raises:
+        ValueError: if a sample is empty or has a non-finite value, or ``n < 1``.
+    """
+    x = _sample(a, "a")
+    y = _sample(b, "b")
+    if int(n) != n or n < 1:
+        raise ValueError(f"n (number of permutations) must be an integer >= 1, got {n!r}")
+    n = int(n)
+    rng = np.random.default_rng(seed)
+    observed = float(x.mean() - y.mean())
+    # centre the pooled sample: the statistic is shift-invariant and smaller sums lose less to rounding
+    pooled = np.concatenate([x, y])
+    pooled -= pooled.mean()
+    na, total_size = x.size, pooled.size
+    nb = total_size - na
+    total = pooled.sum()
+
+    def diff_of_means(sum_a: np.ndarray | float) -> np.ndarray | float:
+        # mean_a - mean_b from the sum of the "a" part alone: one reduction per permutation
+        return sum_a / na - (total - sum_a) / nb
+
+    # count ties with the observation up to rounding (integer-valued returns tie often)
+    obs_c = abs(float(diff_of_means(pooled[:na].sum())))
+    threshold = obs_c - 1e-9 * max(float(np.abs(pooled).max()), obs_c)
+    rows = max(1, _CHUNK_ELEMENTS // total_size)
+    count = 0
+    done = 0
+    while done < n:
+        k = min(rows, n - done)
+        perm = rng.permuted(np.broadcast_to(pooled, (k, total_size)), axis=1)
+        sum_a = perm[:, :na].sum(axis=1)
+        count += int(np.count_nonzero(np.abs(diff_of_means(sum_a)) >= threshold))
+        done += k
+    return PermutationResult(statistic=observed, pvalue=(count + 1) / (n + 1), n_permutations=n, count=count)
+
+
+def mean_ci(values: ArrayLike, confidence: float = 0.95, axis: int = 0) -> ConfidenceInterval:
+    """Student-t confidence interval of the mean along ``axis`` (e.g. over seeds).
+
+    ``mean +- t_{(1+confidence)/2, n-1} * s / sqrt(n)`` with ``s`` the sample standard deviation
+    (``ddof=1``). NaN entries are left out, so curves of seeds with different lengths can be
+    averaged: ``n`` counts the finite values at each position. With ``n == 1`` the bounds are
+    ``nan`` (no spread to estimate); with ``n == 0`` everything is ``nan``.
+
+    Args:
+        values: array of values; ``axis`` runs over the replicates (seeds).
+        confidence: confidence level in (0, 1).
+        axis: the replicate axis.
+
+    Returns:
+        A :class:`ConfidenceInterval`; floats for 1-D input, arrays (the other axes) otherwise.
+
+    Raises:
+        ValueError: on a confidence outside (0, 1) or an infinite value.
+    """
+    _check_confidence(confidence)
+    arr = np.asarray(values, dtype=np.float64)
+    if np.isinf(arr).any():
+        raise ValueError("values contain an infinite value; a mean CI needs finite values (NaN is skipped)")
+    arr = np.moveaxis(np.atleast_1d(arr), axis, 0)
+    finite = ~np.isnan(arr)
+    cnt = finite.sum(axis=0)
+    safe = np.where(finite, arr, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = safe.sum(axis=0) / cnt
+        dev = np.where(finite, arr - mean, 0.0)
+        sd = np.sqrt((dev**2).sum(axis=0) / (cnt - 1))
+        t = _sps.t.ppf(0.5 + confidence / 2.0, np.maximum(cnt - 1, 1))
+        half = np.where(cnt >= 2, t * sd / np.sqrt(cnt), np.nan)
+    mean = np.where(cnt >= 1, mean, np.nan)
+    low, high = mean - half, mean + half
+    if mean.ndim == 0:
+        return ConfidenceInterval(float(mean), float(low), float(high), int(cnt), confidence)
+    return ConfidenceInterval(mean, low, high, cnt, confidence)
+
+
+def bootstrap_ci(
+    values: ArrayLike,
+    confidence: float = 0.95,
+    n_resamples: int = 10_000,
+    seed: int | np.random.Generator | None = None,
+) -> ConfidenceInterval:
+    """Percentile-bootstrap confidence interval of the mean of a 1-D sample.
+
+    Useful when a handful of seeds is far from normal (e.g. some seeds fail to learn at all), where
+    the t-interval of :func:`mean_ci` is symmetric by construction. Resampling is vectorised in
+    bounded chunks. NaN values are dropped first.
+
+    Args:
+        values: the sample (flattened).
+        confidence: confidence level in (0, 1).
+        n_resamples: bootstrap resamples.
+        seed: seed or ``numpy.random.Generator``.
+
+    Returns:
+        A :class:`ConfidenceInterval` with float fields; bounds are ``nan`` for fewer than 2 values.
+
+    Raises:
+        ValueError: on a confidence outside (0, 1), ``n_resamples < 1`` or an infinite value.
+    """
+    _check_confidence(confidence)
+    if int(n_resamples) != n_resamples or n_resamples < 1:
+        raise ValueError(f"n_resamples must be an integer >= 1, got {n_resamples!r}")
+    arr = np.asarray(values, dtype=np.float64).ravel()
+    if np.isinf(arr).any():
+        raise ValueError("values contain an infinite value; a bootstrap CI needs finite values (NaN is skipped)")
+    arr = arr[~np.isnan(arr)]
+    if arr.size == 0:
+        return ConfidenceInterval(math.nan, math.nan, math.nan, 0, confidence)
+    mean = float(arr.mean())
+    if arr.size < 2:
+        return ConfidenceInterval(mean, math.nan, math.nan, int(arr.size), confidence)
+    rng = np.random.default_rng(seed)
+    rows = max(1, _CHUNK_ELEMENTS // arr.size)
+    means = np.empty(int(n_resamples))
+    for start in range(0, int(n_resamples), rows):
+        k = min(rows, int(n_resamples) - start)
+        means[start : start + k] = arr[rng.integers(0, arr.size, size=(k, arr.size))].mean(axis=1)
+    alpha = (1.0 - confidence) / 2.0
+    low, high = np.quantile(means, [alpha, 1.0 - alpha])
+    return ConfidenceInterval(mean, float(low), float(high), int(arr.size), confidence)
