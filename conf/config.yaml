@@ -2,6 +2,7 @@
 defaults:
   - algo: ppo
   - env: taxi
+  - optional algo_env: ${algo}_${env}   # the task's settings for this learner (conf/algo_env/)
   - gp: default
   - fitness: default
   - evaluator: processes

@@ -1,7 +1,8 @@
-# recipes/train.py: one PPO run with one reward.
+# recipes/train.py: one training run (PPO, or algo=dqn) with one reward.
 defaults:
   - algo: ppo
   - env: cartpole
+  - optional algo_env: ${algo}_${env}   # the task's settings for this learner (conf/algo_env/)
   - optional experiment: null
   - _self_
 

@@ -13,7 +13,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from revolverl import tasks
 from revolverl.gp.program import atomic_write_text
-from revolverl.rl import PPOConfig
+from revolverl.rl import AlgoConfig, algo_config
+from revolverl.rl.algos import check_task
 from revolverl.tasks.base import Task
 
 
@@ -36,16 +37,18 @@ def make_task(cfg: DictConfig) -> Task:
     return tasks.get(cfg.env.name, **options)
 
 
-def make_ppo(cfg: DictConfig) -> PPOConfig:
-    algo = OmegaConf.to_container(cfg.algo, resolve=True)
-    name = algo.pop("name", "ppo")
-    if name != "ppo":
-        raise UserError(f"algo={name!r} is not available in this recipe; accepted: ['ppo']")
-    fields = set(PPOConfig.__dataclass_fields__)
-    unknown = sorted(set(algo) - fields)
-    if unknown:
-        raise UserError(f"unknown algo keys {unknown}; accepted: {sorted(fields)}")
-    return PPOConfig(**algo)
+def make_algo(cfg: DictConfig, task: Task) -> AlgoConfig:
+    """The learner's config (``algo=ppo|dqn``) from ``cfg.algo``, checked against ``task``.
+
+    Raises:
+        UserError: unknown algorithm, keys or values, or a learner that cannot train on the task.
+    """
+    try:
+        algo = algo_config(OmegaConf.to_container(cfg.algo, resolve=True))
+        check_task(algo, task)
+    except ValueError as err:
+        raise UserError(str(err)) from None
+    return algo
 
 
 def write_json(path: Path, data: dict) -> None:

@@ -16,7 +16,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 import hydra
-from _common import UserError, make_ppo, make_task, run_cleanly, write_csv, write_json
+from _common import UserError, make_algo, make_task, run_cleanly, write_csv, write_json
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
@@ -26,7 +26,7 @@ from revolverl.fitness import combine
 from revolverl.gp.evolution import Evolution, EvolutionConfig
 from revolverl.gp.operators import GPConfig
 from revolverl.gp.program import RewardProgram, atomic_write_text
-from revolverl.rl.ppo import config_dict
+from revolverl.rl import algo_dict
 from revolverl.tracking import Tracker
 
 SHAPE_KEYS = ("min_height", "max_height", "mut_min_height", "mut_max_height", "max_tree_height", "const_range")
@@ -63,7 +63,7 @@ def write_outputs(out: Path, evo: Evolution, task_name: str) -> None:
 def evolve_main(cfg: DictConfig) -> None:
     # ----- config -> typed objects -----
     task = make_task(cfg)
-    algo = make_ppo(cfg)
+    algo = make_algo(cfg, task)
     gp = make_gp(cfg)
     seeds = int(cfg.fitness.seeds)
     if seeds < 1:
@@ -77,7 +77,7 @@ def evolve_main(cfg: DictConfig) -> None:
     spec = EvalSpec(
         task=task.name,
         task_options=OmegaConf.to_container(cfg.env.options, resolve=True) if cfg.env.get("options") else {},
-        algo=config_dict(algo),
+        algo=algo_dict(algo),
         seeds=[int(cfg.seed) * 1000 + i for i in range(seeds)],
         mode=str(cfg.fitness.mode),
         worst=float(cfg.fitness.worst),

@@ -1,4 +1,4 @@
-"""Train PPO on one task with one reward and score it by the end goal.
+"""Train a policy (PPO, or ``algo=dqn``) on one task with one reward and score it by the end goal.
 
     python recipes/train.py env=hopper reward=original
     python recipes/train.py env=taxi reward='expr:-1.0' experiment=quick
@@ -6,7 +6,7 @@
 
 Writes to the Hydra run directory: ``metrics.json`` (F_train, F_post, F_total,
 original return, episodes, frames, wall time), ``learning_curve.csv`` and
-``policy.pt`` (the trained actor-critic's state).
+``policy.pt`` (the trained model's ``state_dict``, with env, reward and algo).
 """
 
 from __future__ import annotations
@@ -15,20 +15,20 @@ from pathlib import Path
 
 import hydra
 import torch
-from _common import make_ppo, make_task, run_cleanly, write_curve, write_json
+from _common import make_algo, make_task, run_cleanly, write_curve, write_json
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from revolverl.envs import parse_reward
 from revolverl.fitness import run_seed
-from revolverl.rl.ppo import config_dict
+from revolverl.rl import algo_dict
 
 
 def train_main(cfg: DictConfig) -> dict:
     # ----- config -> typed objects -----
     task = make_task(cfg)
-    algo = make_ppo(cfg)
+    algo = make_algo(cfg, task)
     reward = parse_reward(str(cfg.reward), task)
     out = Path(HydraConfig.get().runtime.output_dir)
 
@@ -57,20 +57,13 @@ def train_main(cfg: DictConfig) -> dict:
         "post_fitness": result.post_fitness,
         "frames": result.frames,
         "wall_time": result.wall_time,
-        "algo": config_dict(algo),
+        "algo": algo_dict(algo),
     }
     write_json(out / "metrics.json", metrics)
     write_curve(out / "learning_curve.csv", trained.curve)
     model = trained.model
     torch.save(
-        {
-            "env": task.name,
-            "reward": str(reward),
-            "algo": config_dict(algo),
-            "norm": model.norm.state_dict(),
-            "policy_body": model.policy_body.state_dict(),
-            "value_body": model.value_body.state_dict(),
-        },
+        {"env": task.name, "reward": str(reward), "algo": algo_dict(algo), "state_dict": model.state_dict()},
         out / "policy.pt",
     )
     OmegaConf.save(cfg, out / "config.yaml", resolve=True)

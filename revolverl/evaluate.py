@@ -18,19 +18,18 @@ from __future__ import annotations
 
 import json
 import math
-import multiprocessing as mp
 import os
 import time
 import traceback
 from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from revolverl.backends import BACKENDS, Backend
 from revolverl.gp.program import RewardProgram
 
-BACKENDS = ("serial", "processes", "ray")
+__all__ = ["BACKENDS", "EvalResult", "EvalSpec", "Evaluator", "evaluate_expression", "read_journal"]
 
 
 @dataclass
@@ -69,14 +68,14 @@ def evaluate_expression(spec: EvalSpec, expression: str) -> EvalResult:
     """Train on every seed of ``spec`` with the program ``expression`` and score it (runs in workers)."""
     from revolverl import tasks
     from revolverl.fitness import run_seed
-    from revolverl.rl import PPOConfig
+    from revolverl.rl import algo_config
 
     t0 = time.perf_counter()
     task = tasks.get(spec.task, **spec.task_options)
     program = RewardProgram.from_string(expression, task.features)
     out = EvalResult(key=program.key, expression=expression, fitness=spec.worst)
     try:
-        cfg = PPOConfig(**spec.algo)
+        cfg = algo_config(spec.algo)
         values = []
         for seed in spec.seeds:
             res, _ = run_seed(task, program, cfg, seed, mode=spec.mode)
@@ -94,30 +93,6 @@ def evaluate_expression(spec: EvalSpec, expression: str) -> EvalResult:
         out.fitness = spec.worst
     out.wall_time = time.perf_counter() - t0
     return out
-
-
-def _ray_evaluate(spec: EvalSpec, expression: str, fn: Callable[[EvalSpec, str], EvalResult]) -> EvalResult:
-    import torch
-
-    torch.set_num_threads(1)
-    return fn(spec, expression)
-
-
-def _exit_with_parent(parent: int) -> None:
-    # a pool worker outlives a killed parent and would finish its training for nothing
-    while True:
-        time.sleep(1.0)
-        if os.getppid() != parent:
-            os._exit(1)
-
-
-def _worker_init(threads: int, parent: int) -> None:
-    import threading
-
-    import torch
-
-    torch.set_num_threads(threads)
-    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
 
 
 class Evaluator:
@@ -141,14 +116,11 @@ class Evaluator:
         evaluate_fn: Callable[[EvalSpec, str], EvalResult] = evaluate_expression,
         address: str | None = None,
     ):
-        if backend not in BACKENDS:
-            raise ValueError(f"unknown evaluator {backend!r}; accepted: {list(BACKENDS)}")
-        self.spec, self.backend, self.evaluate_fn, self.address = spec, backend, evaluate_fn, address
-        self.workers = workers or os.cpu_count() or 1
+        self.spec, self.evaluate_fn = spec, evaluate_fn
+        self.backend = Backend(backend, workers, address)
         self.journal = Path(journal) if journal is not None else None
         self.cache: dict[str, EvalResult] = {}
         self.hits = 0
-        self._pool: ProcessPoolExecutor | None = None
         if self.journal is not None and self.journal.exists():
             for result in read_journal(self.journal):
                 self.cache[result.key] = result
@@ -173,48 +145,13 @@ class Evaluator:
         return [self.cache[k] for k in keys]
 
     def _run(self, expressions: list[str]) -> Iterable[EvalResult]:
-        if self.backend == "serial":
-            for expr in expressions:
-                yield self.evaluate_fn(self.spec, expr)
-            return
-        if self.backend == "ray":
-            yield from self._run_ray(expressions)
-            return
-        if self._pool is None:
-            self._pool = ProcessPoolExecutor(
-                self.workers, mp_context=mp.get_context("spawn"), initializer=_worker_init, initargs=(1, os.getpid())
-            )
-        futures = [self._pool.submit(self.evaluate_fn, self.spec, e) for e in expressions]
-        # results in completion order: each is journaled as soon as it is known
-        for fut in as_completed(futures):
-            yield fut.result()
-
-    def _run_ray(self, expressions: list[str]) -> Iterable[EvalResult]:
-        import ray
-
-        if not ray.is_initialized():
-            if self.address:
-                ray.init(address=self.address, log_to_driver=False)
-            else:
-                ray.init(num_cpus=self.workers, include_dashboard=False, log_to_driver=False)
-            self._owns_ray = not self.address
-        task = ray.remote(num_cpus=1)(_ray_evaluate)
-        spec_ref = ray.put(self.spec)
-        pending = [task.remote(spec_ref, e, self.evaluate_fn) for e in expressions]
-        while pending:  # results in completion order, journaled as they come
-            done, pending = ray.wait(pending, num_returns=1)
-            yield ray.get(done[0])
+        calls = [(self.spec, e) for e in expressions]
+        for _, result in self.backend.map_unordered(self.evaluate_fn, calls):
+            yield result
 
     def close(self) -> None:
-        """Shut the worker pool (or the local Ray this evaluator started) down."""
-        if getattr(self, "_owns_ray", False):
-            import ray
-
-            ray.shutdown()
-            self._owns_ray = False
-        if self._pool is not None:
-            self._pool.shutdown(cancel_futures=True)
-            self._pool = None
+        """Shut the backend's workers down."""
+        self.backend.close()
 
 
 def read_journal(path: Path) -> list[EvalResult]:

@@ -15,7 +15,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from revolverl.envs.transforms import RewardSpec
-from revolverl.rl.ppo import PPOConfig, TrainResult, evaluate, train
+from revolverl.rl import algos
+from revolverl.rl.ppo import TrainResult, evaluate
 from revolverl.tasks.base import Task
 
 FITNESS_MODES = ("total", "post", "train")
@@ -66,7 +67,7 @@ def _mean(values: list[float]) -> float:
 def run_seed(
     task: Task,
     reward: RewardSpec | str,
-    cfg: PPOConfig,
+    cfg: algos.AlgoConfig,
     seed: int,
     mode: str = "total",
     progress: Callable[[int, int], None] | None = None,
@@ -76,7 +77,7 @@ def run_seed(
     Evaluation episodes use env seeds disjoint from training (``10_000 + 1000 * seed``).
     """
     t0 = time.perf_counter()
-    trained = train(task, reward, cfg, seed=seed, progress=progress)
+    trained = algos.train(task, reward, cfg, seed=seed, progress=progress)
     post = evaluate(task, reward, trained.model, cfg.eval_episodes, seed=10_000 + 1000 * seed)
     f_train, f_post = trained.F_train, _mean(post["fitness"])
     # a run that finished no training episode has no F_train: score it by what it has

@@ -138,7 +138,15 @@ def test_train_recipe_writes_outputs(tmp_path):
     lines = (tmp_path / "learning_curve.csv").read_text().splitlines()
     assert lines[0] == "frames,mean_fitness,mean_original_return,mean_program_return" and len(lines) == 1 + 4096 // 2048
     state = torch.load(tmp_path / "policy.pt")
-    assert state["env"] == "mock" and "policy_body" in state
+    assert state["env"] == "mock" and state["algo"]["name"] == "ppo"
+    task = tasks.get("mock")
+    env = make_env(task, "original")
+    ac = make_actor_critic(task.obs_dim, env.action_spec, task.discrete_actions)
+    obs = torch.randn(5, task.obs_dim)
+    before = ac.dist(obs).loc
+    ac.load_state_dict(state["state_dict"])  # the saved policy loads back into a fresh actor-critic
+    assert not torch.equal(ac.dist(obs).loc, before)
+    assert all(torch.equal(v, state["state_dict"]["policy_body"][k]) for k, v in ac.policy_body.state_dict().items())
 
 
 @pytest.mark.parametrize(

@@ -1,5 +1,17 @@
-"""Policy learners on TorchRL."""
+"""Policy learners on TorchRL: PPO (the paper's learner) and DQN (its cross-algorithm check)."""
 
+from revolverl.rl.algos import ALGOS, AlgoConfig, algo_config, algo_dict
+from revolverl.rl.dqn import DQNConfig
 from revolverl.rl.ppo import PPOConfig, TrainResult, evaluate, train
 
-__all__ = ["PPOConfig", "TrainResult", "evaluate", "train"]
+__all__ = [
+    "ALGOS",
+    "AlgoConfig",
+    "DQNConfig",
+    "PPOConfig",
+    "TrainResult",
+    "algo_config",
+    "algo_dict",
+    "evaluate",
+    "train",
+]

@@ -90,6 +90,15 @@ class ActorCritic:
         """Trainable parameters of actor and critic, each once."""
         return list(dict.fromkeys([*self.policy_body.parameters(), *self.value_body.parameters()]))
 
+    def state_dict(self) -> dict[str, dict[str, torch.Tensor]]:
+        """The learned state: ``norm``, ``policy_body`` and ``value_body`` state dicts."""
+        return {k: getattr(self, k).state_dict() for k in ("norm", "policy_body", "value_body")}
+
+    def load_state_dict(self, state: dict[str, dict[str, torch.Tensor]]) -> None:
+        """Inverse of :meth:`state_dict`."""
+        for k, v in state.items():
+            getattr(self, k).load_state_dict(v)
+
     def collector_policy(self) -> CollectorPolicy:
         """A lean policy for collectors, equivalent to :attr:`actor` (see :class:`CollectorPolicy`)."""
         return CollectorPolicy(self)

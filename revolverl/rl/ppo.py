@@ -16,7 +16,7 @@ from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
 from revolverl.envs.make import make_env
-from revolverl.envs.transforms import RewardSpec
+from revolverl.envs.transforms import EpisodeStat, RewardSpec
 from revolverl.rl.loss import FusedPPOLoss
 from revolverl.rl.networks import ActorCritic, RunningNorm, make_actor_critic
 from revolverl.tasks.base import Task
@@ -209,13 +209,15 @@ def evaluate(
     """Run ``episodes`` episodes of the trained ``model`` (deterministic actions by default).
 
     Returns:
-        ``fitness`` (M), ``original_return`` and ``return`` of each episode.
+        ``fitness`` (M), ``original_return``, ``return`` (under ``reward``) and ``penalty``
+        (the penalty costs of the original reward, e.g. MuJoCo's control cost) of each episode.
     """
-    out: dict[str, list[float]] = {"fitness": [], "original_return": [], "return": []}
+    out: dict[str, list[float]] = {"fitness": [], "original_return": [], "return": [], "penalty": []}
     if episodes == 0:
         return out
     num_envs = min(num_envs, episodes)
     env = make_env(task, reward, num_envs=num_envs, seed=seed)
+    env.append_transform(EpisodeStat("reward_penalty", "episode_penalty"))  # control/contact costs
     # each env contributes its first episodes only, so that the set does not favour short episodes
     quota = torch.full((num_envs,), episodes // num_envs, dtype=torch.long)
     quota[: episodes % num_envs] += 1
@@ -230,7 +232,7 @@ def evaluate(
             nxt = td.get("next")
             done = nxt.get("done").squeeze(-1) & (counts < quota)
             for key, name in (("episode_fitness", "fitness"), ("episode_original_return", "original_return"),
-                              ("episode_return", "return")):  # fmt: skip
+                              ("episode_return", "return"), ("episode_penalty", "penalty")):  # fmt: skip
                 out[name] += nxt.get(key).squeeze(-1)[done].tolist()
             counts += nxt.get("done").squeeze(-1).long()
             td = td_next

@@ -1,0 +1,143 @@
+"""Compare rewards on one task: every reward trains on the same seeds, then the paper's statistics.
+
+    python recipes/compare.py env=taxi "rewards=[original,'expr:-1.0']" seeds=10
+    python recipes/compare.py env=hopper "rewards=[original,no_penalty,file:outputs/.../best_reward.json]"
+    python recipes/compare.py env=taxi algo=dqn "rewards=[original,'expr:-1.0']"
+
+Writes to the run directory: ``runs.jsonl`` (every training as it finishes: curve,
+evaluation episodes, error), ``comparison.json`` (per-reward statistics),
+``comparison.md`` (the tables) and the plots ``learning_curves.png``, ``tac.png``
+and, for tasks whose original reward has penalty terms, ``control_cost.png``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import hydra
+from _common import UserError, make_algo, make_task, run_cleanly, write_json
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig, OmegaConf
+from tqdm import tqdm
+
+from revolverl.analysis import plot_learning_curves, plot_tac, plot_violins
+from revolverl.backends import Backend
+from revolverl.compare import CompareSpec, markdown, reward_label, run_reward, summarize, training_curve
+from revolverl.envs import parse_reward
+from revolverl.gp.program import atomic_write_text
+from revolverl.rl import algo_dict
+from revolverl.tracking import Tracker
+
+
+def reward_specs(cfg: DictConfig, task) -> list[str]:
+    """The rewards to compare, checked (and ``file:`` paths made absolute) before any training."""
+    rewards = cfg.rewards
+    if isinstance(rewards, str):
+        rewards = [rewards]
+    rewards = [str(r) for r in rewards]
+    if not rewards:
+        raise UserError("rewards=[] is empty: give at least one, e.g. rewards=[original,'expr:-1.0']")
+    out = []
+    for r in rewards:
+        if r.startswith("file:"):
+            r = "file:" + str(Path(r[len("file:") :]).expanduser().resolve())
+        parse_reward(r, task)  # raises a clear ValueError for a bad spec, expression or file
+        out.append(r)
+    duplicates = sorted({r for r in out if out.count(r) > 1})
+    if duplicates:
+        raise UserError(f"rewards lists {duplicates} more than once")
+    return out
+
+
+def read_runs(path: Path) -> list[dict]:
+    """Finished trainings of a (resumed) run; a truncated last line (a killed write) is dropped."""
+    if not path.exists():
+        return []
+    runs, lines = [], path.read_text(encoding="utf-8").splitlines()
+    for i, line in enumerate(lines):
+        try:
+            runs.append(json.loads(line))
+        except json.JSONDecodeError:
+            if i != len(lines) - 1:
+                raise UserError(f"{path} line {i + 1} is corrupt") from None
+    return runs
+
+
+def compare_main(cfg: DictConfig) -> None:
+    # ----- config -> typed objects -----
+    task = make_task(cfg)
+    algo = make_algo(cfg, task)
+    rewards = reward_specs(cfg, task)
+    for key, low in (("seeds", 1), ("eval_episodes", 2), ("permutations", 1)):
+        if int(cfg[key]) < low:
+            raise UserError(f"{key}={cfg[key]} is invalid: must be an integer >= {low}")
+    if not 0.0 < float(cfg.threshold) <= 1.0:
+        raise UserError(f"threshold={cfg.threshold} is invalid: must be in (0, 1]")
+    out = Path(HydraConfig.get().runtime.output_dir)
+    if cfg.resume:
+        out = Path(str(cfg.resume)).expanduser()
+        if not (out / "runs.jsonl").is_file():
+            raise UserError(f"resume={str(cfg.resume)!r} is not a compare run: it has no runs.jsonl")
+    seeds = [int(cfg.seed) + i for i in range(int(cfg.seeds))]
+    options = OmegaConf.to_container(cfg.env.options, resolve=True) if cfg.env.get("options") else {}
+    spec = CompareSpec(task.name, options, algo_dict(algo), int(cfg.eval_episodes))
+    journal = out / "runs.jsonl"
+    runs = [r for r in read_runs(journal) if r["reward"] in rewards and r["seed"] in seeds]
+    done = {(r["reward"], r["seed"]) for r in runs}
+    calls = [(spec, r, s) for r in rewards for s in seeds if (r, s) not in done]
+    if not cfg.resume:
+        OmegaConf.save(cfg, out / "config.yaml", resolve=True)
+    tracker = Tracker(str(cfg.logger.mode), out, OmegaConf.to_container(cfg, resolve=True),
+                      project=str(cfg.logger.project), name=f"compare-{task.name}", group=cfg.logger.group,
+                      tags=list(cfg.logger.tags))  # fmt: skip
+
+    # ----- train every (reward, seed), journaled as each finishes -----
+    backend = Backend(str(cfg.evaluator.backend), cfg.evaluator.workers, cfg.evaluator.get("address"))
+    try:
+        with tqdm(total=len(calls), desc=f"compare {task.name}", unit="run") as bar:
+            for _, run in backend.map_unordered(run_reward, calls):
+                with journal.open("a", encoding="utf-8") as fh:
+                    fh.write(json.dumps(run, default=float) + "\n")
+                runs.append(run)
+                bar.update(1)
+                bar.set_postfix(reward=reward_label(run["reward"])[:24], F_post=f"{run['F_post']:.4g}")
+    finally:
+        backend.close()
+
+    # ----- statistics, tables, plots -----
+    summary = summarize(runs, rewards, float(cfg.threshold), int(cfg.permutations), int(cfg.seed))
+    write_json(out / "comparison.json", {"env": task.name, "algo": algo_dict(algo), "seeds": seeds,
+                                         "reference": rewards[0], "rewards": summary})  # fmt: skip
+    atomic_write_text(out / "comparison.md", markdown(summary, task.name, spec.algo["name"], len(seeds),
+                                                      float(cfg.threshold)))  # fmt: skip
+    labels = {r: reward_label(r) for r in rewards}
+    ok = [r for r in runs if r["error"] is None]
+    curves = {labels[r]: [training_curve(x) for x in ok if x["reward"] == r] for r in rewards}
+    curves = {k: [c for c in v if c[0].size >= 2] for k, v in curves.items()}
+    if any(curves.values()):
+        plot_learning_curves({k: v for k, v in curves.items() if v}, out / "learning_curves.png",
+                             title=f"{task.name}: training fitness")  # fmt: skip
+    plot_tac({s["label"]: s["tac"] for s in summary.values()}, out / "tac.png", title=f"{task.name}: TAC per reward")
+    costs = {labels[r]: [c for x in ok if x["reward"] == r for c in x["episodes"]["penalty"]] for r in rewards}
+    if task.has_penalty and any(costs.values()):
+        plot_violins({k: v for k, v in costs.items() if v}, out / "control_cost.png",
+                     title=f"{task.name}: penalty cost per evaluation episode")  # fmt: skip
+    tracker.summary({f"{s['label']}/F_post": s["F_post"]["mean"] for s in summary.values()})
+    tracker.summary({f"{s['label']}/TAC": s["tac"] for s in summary.values() if math.isfinite(s["tac"])})
+    tracker.finish()
+    print((out / "comparison.md").read_text())
+    print(f"-> {out}")
+    failed = [r for r in runs if r["error"] is not None]
+    if len(failed) == len(runs):
+        raise UserError(f"every training failed; the first error: {failed[0]['error'].splitlines()[0]}")
+
+
+@hydra.main(version_base=None, config_path="../conf", config_name="compare")
+def main(cfg: DictConfig) -> None:
+    run_cleanly(lambda: compare_main(cfg))
+
+
+if __name__ == "__main__":
+    main()

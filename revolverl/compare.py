@@ -1,0 +1,194 @@
+"""Paper-style comparison of rewards on one task: train each on N seeds, evaluate, and summarise.
+
+Every reward (``original``, ``no_penalty``, ``expr:...``, ``file:...``) trains with
+the same learner, envs, seeds and budget. Each trained policy then runs
+``eval_episodes`` greedy episodes on env seeds disjoint from training; those
+episodes give F_post, the TAC (return under the trained-on reward against the
+task score M) and the control-cost distribution. Training episodes give the
+learning curves, learning speed and stability.
+
+The summary of a reward (see :func:`summarize`):
+
+* ``F_post`` and ``final_train``: mean ± t-interval over seeds of F_post and of
+  the final training fitness (mean of the last 10% of frames);
+* ``frames_to_threshold``: per seed, the first frame where training fitness
+  reaches ``start + fraction * (final - start)`` of that seed's own curve;
+* ``stability``: per seed, the variance of the episodic training fitness;
+* ``tac``: Pearson TAC over all evaluation episodes of all seeds (pooled, so it
+  also ranks the policies of different seeds), and the mean of per-seed TACs;
+* ``pvalue``: permutation test of evaluation-episode fitness against the
+  reference reward (the first one), ``n_permutations`` permutations.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from revolverl.analysis import final_performance, frames_to_threshold, mean_ci, permutation_test, stability, tac
+
+
+@dataclass
+class CompareSpec:
+    """What every training of a comparison shares (picklable, sent to workers)."""
+
+    task: str
+    task_options: dict[str, Any]
+    algo: dict[str, Any]
+    eval_episodes: int = 100
+    options: dict[str, Any] = field(default_factory=dict)
+
+
+def reward_label(spec: str) -> str:
+    """A short name for tables and legends (``file:`` specs by their file name)."""
+    if spec.startswith("file:"):
+        path = spec[len("file:") :].rstrip("/")
+        parts = path.split("/")
+        return "file:" + "/".join(parts[-2:]) if len(parts) > 1 else spec
+    return spec
+
+
+def run_reward(spec: CompareSpec, reward: str, seed: int) -> dict[str, Any]:
+    """Train on ``reward`` with ``seed``, then run the evaluation episodes (runs in workers).
+
+    Returns:
+        ``reward``, ``seed``, ``F_train``, ``F_post``, the training ``curve`` rows
+        (frames, mean M, mean original return, mean trained-on return), the evaluation
+        ``episodes`` (``fitness``, ``return``, ``original_return``, ``penalty`` lists),
+        ``frames``, ``wall_time`` and ``error`` (None, or the message of a failed run).
+    """
+    from revolverl import tasks
+    from revolverl.envs import parse_reward
+    from revolverl.rl import algo_config, algos, evaluate
+
+    t0 = time.perf_counter()
+    out: dict[str, Any] = {"reward": reward, "seed": seed, "F_train": math.nan, "F_post": math.nan, "curve": [],
+                           "episodes": {}, "frames": 0, "wall_time": 0.0, "error": None}  # fmt: skip
+    try:
+        task = tasks.get(spec.task, **spec.task_options)
+        cfg = algo_config(spec.algo)
+        parsed = parse_reward(reward, task)
+        trained = algos.train(task, parsed, cfg, seed=seed)
+        episodes = evaluate(task, parsed, trained.model, spec.eval_episodes, seed=10_000 + 1000 * seed)
+        out.update(
+            F_train=trained.F_train,
+            F_post=float(np.mean(episodes["fitness"])) if episodes["fitness"] else math.nan,
+            curve=[list(row) for row in trained.curve],
+            episodes=episodes,
+            frames=trained.frames,
+        )
+    except Exception as err:  # one failed training must not lose the others
+        out["error"] = f"{type(err).__name__}: {err}\n{traceback.format_exc(limit=3)}"
+    out["wall_time"] = time.perf_counter() - t0
+    return out
+
+
+def training_curve(run: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """(frames, mean training fitness) of one run, iterations without a finished episode left out."""
+    rows = np.asarray(run["curve"], dtype=float).reshape(-1, 4)
+    keep = np.isfinite(rows[:, 1])
+    return rows[keep, 0], rows[keep, 1]
+
+
+def _ci(values: Sequence[float]) -> dict[str, float]:
+    v = np.asarray([x for x in values if math.isfinite(x)], dtype=float)
+    if v.size == 0:
+        return {"mean": math.nan, "low": math.nan, "high": math.nan, "n": 0}
+    ci = mean_ci(v)
+    return {"mean": float(ci.mean), "low": float(ci.low), "high": float(ci.high), "n": int(v.size)}
+
+
+def _tac(returns: Sequence[float], scores: Sequence[float]) -> float:
+    return tac(returns, scores) if len(returns) >= 2 else math.nan
+
+
+def summarize(
+    runs: Sequence[dict[str, Any]],
+    rewards: Sequence[str],
+    threshold: float = 0.9,
+    n_permutations: int = 100_000,
+    seed: int = 0,
+) -> dict[str, dict[str, Any]]:
+    """Per-reward summary of finished runs (see the module docstring); the first reward is the reference."""
+    by_reward = {r: [run for run in runs if run["reward"] == r and run["error"] is None] for r in rewards}
+    pooled = {r: np.concatenate([np.asarray(x["episodes"]["fitness"], float) for x in rs] or [np.zeros(0)])
+              for r, rs in by_reward.items()}  # fmt: skip
+    reference = rewards[0]
+    out: dict[str, dict[str, Any]] = {}
+    for r, rs in by_reward.items():
+        speeds, stab, finals, seed_tacs = [], [], [], []
+        returns, scores, penalties = [], [], []
+        for run in rs:
+            frames, values = training_curve(run)
+            if frames.size >= 2:
+                speeds.append(frames_to_threshold(frames, values, fraction=threshold))
+                stab.append(stability(frames, values))
+                finals.append(final_performance(frames, values))
+            ep = run["episodes"]
+            seed_tacs.append(_tac(ep["return"], ep["fitness"]))
+            returns += ep["return"]
+            scores += ep["fitness"]
+            penalties += ep.get("penalty", [])
+        test = None
+        if r != reference and pooled[r].size and pooled[reference].size:
+            test = permutation_test(pooled[r], pooled[reference], n=n_permutations, seed=seed)
+        failed = [run for run in runs if run["reward"] == r and run["error"] is not None]
+        out[r] = {
+            "label": reward_label(r),
+            "seeds": len(rs),
+            "failed": len(failed),
+            "F_post": _ci([run["F_post"] for run in rs]),
+            "F_train": _ci([run["F_train"] for run in rs]),
+            "final_train": _ci(finals),
+            "frames_to_threshold": _ci([s for s in speeds if math.isfinite(s)]),
+            "threshold_reached": sum(math.isfinite(s) for s in speeds),
+            "stability": _ci(stab),
+            "tac": _tac(returns, scores),
+            "tac_per_seed": _ci(seed_tacs),
+            "penalty": _ci(penalties),
+            "vs_reference": None if test is None else {"difference": test.statistic, "pvalue": test.pvalue},
+        }
+    return out
+
+
+def _fmt(ci: dict[str, float], digits: int = 4) -> str:
+    if not ci["n"]:
+        return "n/a"
+    if ci["n"] == 1 or not math.isfinite(ci["low"]):
+        return f"{ci['mean']:.{digits}g}"
+    return f"{ci['mean']:.{digits}g} ± {(ci['high'] - ci['low']) / 2:.2g}"
+
+
+def markdown(summary: dict[str, dict[str, Any]], env: str, algo: str, seeds: int, threshold: float) -> str:
+    """The tables of ``comparison.md``."""
+    reference = next(iter(summary))
+    lines = [
+        f"# Reward comparison on `{env}`",
+        "",
+        f"{algo} on {seeds} seeds per reward; ± is the half-width of the 95% t-interval over seeds.",
+        f"Speed: frames until training fitness first reaches {threshold:.0%} of the way from its start to its",
+        f"final level (seeds that reach it). p: permutation test of evaluation-episode fitness against `{reference}`.",
+        "",
+        "| reward | F_post | F_train | final training fitness | frames to threshold (reached) | stability (var) "
+        "| TAC (pooled) | TAC per seed | p vs reference |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for s in summary.values():
+        vs = s["vs_reference"]
+        p = "—" if vs is None else f"{vs['pvalue']:.2g} (Δ {vs['difference']:+.4g})"
+        tac_pooled = "n/a" if not math.isfinite(s["tac"]) else f"{s['tac']:.3f}"
+        lines.append(
+            f"| `{s['label']}` | {_fmt(s['F_post'])} | {_fmt(s['F_train'])} | {_fmt(s['final_train'])} "
+            f"| {_fmt(s['frames_to_threshold'], 3)} ({s['threshold_reached']}/{s['seeds']}) "
+            f"| {_fmt(s['stability'], 3)} | {tac_pooled} | {_fmt(s['tac_per_seed'], 3)} | {p} |"
+        )
+    failed = {s["label"]: s["failed"] for s in summary.values() if s["failed"]}
+    if failed:
+        lines += ["", f"Failed trainings (see comparison.json): {failed}"]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,209 @@
+"""DQN on TorchRL (``DQNLoss``), for discrete-action tasks: the paper's cross-algorithm check on Taxi.
+
+The same envs, reward transforms and episode bookkeeping as PPO (:mod:`revolverl.rl.ppo`);
+a Q-network MLP, epsilon-greedy exploration annealed linearly, a uniform replay
+buffer, a hard-updated target network. Defaults follow the usual DQN settings for
+small discrete tasks (those of SB3's ``DQN`` where they carry over; see
+:class:`DQNConfig`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+from tensordict.nn import TensorDictSequential
+from torch import nn
+from torchrl.collectors import Collector
+from torchrl.data import LazyTensorStorage, ReplayBuffer
+from torchrl.data.replay_buffers import RandomSampler
+from torchrl.modules import MLP, EGreedyModule, QValueActor
+from torchrl.objectives import DQNLoss, HardUpdate
+
+from revolverl.envs.make import make_env
+from revolverl.envs.transforms import RewardSpec
+from revolverl.rl.ppo import TrainResult, finished_episodes
+from revolverl.tasks.base import Task
+
+ACTIVATIONS = {"relu": nn.ReLU, "tanh": nn.Tanh}
+CURVE_FRAMES = 2048  # frames per learning-curve row (PPO's default batch)
+
+
+@dataclass
+class DQNConfig:
+    """DQN settings (``conf/algo/dqn.yaml``).
+
+    Attributes:
+        frames: environment steps of one training run.
+        num_envs: sub-envs stepped together; ``frames_per_batch`` frames are collected
+            between rounds of ``updates_per_batch`` gradient steps.
+        buffer_size, batch_size, learning_starts: replay buffer capacity, minibatch size,
+            frames collected before the first update.
+        lr, gamma, max_grad_norm: Adam step size, discount, gradient-norm clip.
+        target_update: gradient steps between hard target-network updates.
+        eps_init, eps_end, exploration_fraction: epsilon-greedy, annealed linearly over
+            that fraction of ``frames``.
+        double_dqn, loss_function: DQN variant and TD loss (``smooth_l1`` is the Huber loss).
+        hidden, activation: the Q-network MLP.
+        eval_episodes: greedy episodes of the trained policy for F_post.
+        threads: torch intra-op threads (0: torch's default).
+    """
+
+    frames: int = 500_000
+    num_envs: int = 8
+    frames_per_batch: int = 32
+    updates_per_batch: int = 4  # one gradient step per 8 frames
+    buffer_size: int = 100_000
+    batch_size: int = 64
+    learning_starts: int = 1_000
+    lr: float = 1e-3
+    gamma: float = 0.99
+    max_grad_norm: float = 10.0
+    target_update: int = 1_000
+    eps_init: float = 1.0
+    eps_end: float = 0.05
+    exploration_fraction: float = 0.2
+    double_dqn: bool = False
+    loss_function: str = "smooth_l1"
+    hidden: tuple[int, ...] = (64, 64)
+    activation: str = "relu"
+    eval_episodes: int = 10
+    threads: int = 1
+    device: str = "cpu"
+
+    def __post_init__(self):
+        self.hidden = tuple(self.hidden)
+        positive = ("frames", "num_envs", "frames_per_batch", "updates_per_batch", "buffer_size", "batch_size")
+        for k in (*positive, "target_update"):
+            if getattr(self, k) <= 0:
+                raise ValueError(f"algo.{k}={getattr(self, k)!r} is invalid: must be positive")
+        for k in ("lr", "gamma"):
+            if not getattr(self, k) > 0:
+                raise ValueError(f"algo.{k}={getattr(self, k)!r} is invalid: must be positive")
+        if not 0.0 < self.exploration_fraction <= 1.0:
+            raise ValueError(f"algo.exploration_fraction={self.exploration_fraction!r} is invalid: must be in (0, 1]")
+        if self.frames_per_batch % self.num_envs:
+            raise ValueError(
+                f"algo.frames_per_batch={self.frames_per_batch} must be a multiple of num_envs={self.num_envs}"
+            )
+        if self.activation not in ACTIVATIONS:
+            raise ValueError(f"algo.activation={self.activation!r}; accepted: {sorted(ACTIVATIONS)}")
+        if self.loss_function not in ("l2", "l1", "smooth_l1"):
+            raise ValueError(f"algo.loss_function={self.loss_function!r}; accepted: ['l1', 'l2', 'smooth_l1']")
+        if self.eval_episodes < 0:
+            raise ValueError(f"algo.eval_episodes={self.eval_episodes!r} is invalid: must be >= 0")
+
+
+class QModel(nn.Module):
+    """The trained Q-network; :meth:`collector_policy` is the greedy policy (what evaluation runs)."""
+
+    def __init__(self, actor: QValueActor):
+        super().__init__()
+        self.actor = actor
+
+    def collector_policy(self) -> QValueActor:
+        return self.actor
+
+
+def train(
+    task: Task,
+    reward: RewardSpec | str,
+    cfg: DQNConfig,
+    seed: int = 0,
+    progress: Callable[[int, int], None] | None = None,
+) -> TrainResult:
+    """Train DQN on ``task`` with ``reward``; record every finished episode's M (as :func:`ppo.train`).
+
+    Raises:
+        ValueError: the task has a continuous action space.
+    """
+    from revolverl.rl.algos import check_task
+
+    check_task(cfg, task)
+    if cfg.threads > 0:
+        torch.set_num_threads(cfg.threads)
+    torch.manual_seed(seed)
+    np.random.seed(seed % 2**32)
+    t0 = time.perf_counter()
+    env = make_env(task, reward, cfg.num_envs, seed, device=cfg.device)
+    net = MLP(
+        in_features=task.obs_dim,
+        out_features=task.discrete_actions,
+        num_cells=list(cfg.hidden),
+        activation_class=ACTIVATIONS[cfg.activation],
+    )
+    actor = QValueActor(net, in_keys=["observation"], spec=env.action_spec_unbatched)
+    iterations = math.ceil(cfg.frames / cfg.frames_per_batch)
+    total = iterations * cfg.frames_per_batch
+    explore = EGreedyModule(
+        env.action_spec_unbatched,
+        cfg.eps_init,
+        cfg.eps_end,
+        annealing_num_steps=max(1, int(cfg.exploration_fraction * total)),
+    )
+    loss = DQNLoss(
+        actor,
+        loss_function=cfg.loss_function,
+        delay_value=True,
+        double_dqn=cfg.double_dqn,
+        action_space=env.action_spec_unbatched,
+    )
+    loss.make_value_estimator(gamma=cfg.gamma)
+    target = HardUpdate(loss, value_network_update_interval=cfg.target_update)
+    optim = torch.optim.Adam(loss.parameters(), lr=cfg.lr)
+    buffer = ReplayBuffer(
+        storage=LazyTensorStorage(cfg.buffer_size), sampler=RandomSampler(), batch_size=cfg.batch_size
+    )
+    collector = Collector(
+        env,
+        TensorDictSequential(actor, explore),
+        frames_per_batch=cfg.frames_per_batch,
+        total_frames=total,
+        auto_register_policy_transforms=False,
+        trust_policy=True,
+        track_traj_ids=False,
+    )
+    keep = ["observation", "action", ("next", "observation"), ("next", "reward"), ("next", "done"),
+            ("next", "terminated")]  # fmt: skip
+    result = TrainResult(model=QModel(actor))
+    window: dict[str, list[float]] = {"fitness": [], "original_return": [], "return": []}
+    next_point = CURVE_FRAMES
+    for batch in collector:
+        result.frames += batch.numel()
+        ep = finished_episodes(batch)
+        result.train_fitness += ep["fitness"].tolist()
+        result.train_original_returns += ep["original_return"].tolist()
+        result.train_returns += ep["return"].tolist()
+        for k in window:
+            window[k] += ep[k].tolist()
+        if result.frames >= next_point or result.frames >= total:  # one curve row per CURVE_FRAMES, as PPO's
+            result.curve.append((result.frames, *(float(np.mean(v)) if v else float("nan") for v in window.values())))
+            window = {k: [] for k in window}
+            next_point += CURVE_FRAMES
+        buffer.extend(batch.reshape(-1).select(*keep))
+        explore.step(batch.numel())
+        if result.frames >= cfg.learning_starts:
+            for _ in range(cfg.updates_per_batch):
+                terms = loss(buffer.sample())
+                optim.zero_grad(set_to_none=True)
+                terms["loss"].backward()
+                torch.nn.utils.clip_grad_norm_(loss.parameters(), cfg.max_grad_norm)
+                optim.step()
+                target.step()
+        if progress is not None:
+            progress(result.frames, total)
+    collector.shutdown()
+    env.close()
+    result.wall_time = time.perf_counter() - t0
+    return result
+
+
+def config_dict(cfg: DQNConfig) -> dict:
+    """The config as plain data."""
+    d = asdict(cfg)
+    d["hidden"] = list(cfg.hidden)
+    return d
