@@ -12,6 +12,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from revolverl import tasks
+from revolverl.backends import Backend
 from revolverl.gp.program import atomic_write_text
 from revolverl.rl import AlgoConfig, algo_config
 from revolverl.rl.algos import check_task
@@ -49,6 +50,15 @@ def make_algo(cfg: DictConfig, task: Task) -> AlgoConfig:
     except ValueError as err:
         raise UserError(str(err)) from None
     return algo
+
+
+def make_backend(cfg: DictConfig) -> Backend:
+    """The evaluator backend of ``cfg.evaluator`` (kind, workers, address, retries, timeout)."""
+    e = cfg.evaluator
+    try:
+        return Backend(str(e.backend), e.get("workers"), e.get("address"), int(e.get("retries", 2)), e.get("timeout"))
+    except ValueError as err:
+        raise UserError(str(err)) from None
 
 
 def write_json(path: Path, data: dict) -> None:

@@ -12,21 +12,21 @@ and, for tasks whose original reward has penalty terms, ``control_cost.png``.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 import hydra
-from _common import UserError, make_algo, make_task, run_cleanly, write_json
+from _common import UserError, make_algo, make_backend, make_task, run_cleanly, write_json
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from revolverl.analysis import plot_learning_curves, plot_tac, plot_violins
-from revolverl.backends import Backend
+from revolverl.backends import JobFailed
 from revolverl.compare import CompareSpec, markdown, reward_label, run_reward, summarize, training_curve
 from revolverl.envs import parse_reward
 from revolverl.gp.program import atomic_write_text
+from revolverl.journal import append_jsonl, read_jsonl
 from revolverl.rl import algo_dict
 from revolverl.tracking import Tracker
 
@@ -51,20 +51,6 @@ def reward_specs(cfg: DictConfig, task) -> list[str]:
     return out
 
 
-def read_runs(path: Path) -> list[dict]:
-    """Finished trainings of a (resumed) run; a truncated last line (a killed write) is dropped."""
-    if not path.exists():
-        return []
-    runs, lines = [], path.read_text(encoding="utf-8").splitlines()
-    for i, line in enumerate(lines):
-        try:
-            runs.append(json.loads(line))
-        except json.JSONDecodeError:
-            if i != len(lines) - 1:
-                raise UserError(f"{path} line {i + 1} is corrupt") from None
-    return runs
-
-
 def compare_main(cfg: DictConfig) -> None:
     # ----- config -> typed objects -----
     task = make_task(cfg)
@@ -84,7 +70,10 @@ def compare_main(cfg: DictConfig) -> None:
     options = OmegaConf.to_container(cfg.env.options, resolve=True) if cfg.env.get("options") else {}
     spec = CompareSpec(task.name, options, algo_dict(algo), int(cfg.eval_episodes))
     journal = out / "runs.jsonl"
-    runs = [r for r in read_runs(journal) if r["reward"] in rewards and r["seed"] in seeds]
+    try:
+        runs = [r for r in read_jsonl(journal) if r["reward"] in rewards and r["seed"] in seeds]
+    except ValueError as err:
+        raise UserError(str(err)) from None
     done = {(r["reward"], r["seed"]) for r in runs}
     calls = [(spec, r, s) for r in rewards for s in seeds if (r, s) not in done]
     if not cfg.resume:
@@ -94,12 +83,15 @@ def compare_main(cfg: DictConfig) -> None:
                       tags=list(cfg.logger.tags))  # fmt: skip
 
     # ----- train every (reward, seed), journaled as each finishes -----
-    backend = Backend(str(cfg.evaluator.backend), cfg.evaluator.workers, cfg.evaluator.get("address"))
+    backend = make_backend(cfg)
     try:
         with tqdm(total=len(calls), desc=f"compare {task.name}", unit="run") as bar:
-            for _, run in backend.map_unordered(run_reward, calls):
-                with journal.open("a", encoding="utf-8") as fh:
-                    fh.write(json.dumps(run, default=float) + "\n")
+            for i, run in backend.map_unordered(run_reward, calls):
+                if isinstance(run, JobFailed):  # the worker died or hung on every attempt
+                    _, reward, seed = calls[i]
+                    run = {"reward": reward, "seed": seed, "F_train": math.nan, "F_post": math.nan, "curve": [],
+                           "episodes": {}, "frames": 0, "wall_time": 0.0, "error": run.error}  # fmt: skip
+                append_jsonl(journal, run)
                 runs.append(run)
                 bar.update(1)
                 bar.set_postfix(reward=reward_label(run["reward"])[:24], F_post=f"{run['F_post']:.4g}")

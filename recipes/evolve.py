@@ -16,7 +16,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 import hydra
-from _common import UserError, make_algo, make_task, run_cleanly, write_csv, write_json
+from _common import UserError, make_algo, make_backend, make_task, run_cleanly, write_csv, write_json
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
@@ -71,7 +71,7 @@ def evolve_main(cfg: DictConfig) -> None:
     out = Path(HydraConfig.get().runtime.output_dir)
     if cfg.resume:
         out = Path(str(cfg.resume)).expanduser()
-        if not (out / "checkpoint.json").is_file():
+        if not any((out / name).is_file() for name in ("checkpoint.json", "checkpoint.prev.json")):
             raise UserError(f"resume={str(cfg.resume)!r} is not a run directory: it has no checkpoint.json")
     meta = {"task": task.name, "seed": int(cfg.seed)}
     spec = EvalSpec(
@@ -83,13 +83,7 @@ def evolve_main(cfg: DictConfig) -> None:
         worst=float(cfg.fitness.worst),
     )
     combine(0.0, 0.0, spec.mode)  # validates fitness.mode before any training
-    evaluator = Evaluator(
-        spec,
-        str(cfg.evaluator.backend),
-        cfg.evaluator.workers,
-        journal=out / "evaluations.jsonl",
-        address=cfg.evaluator.get("address"),
-    )
+    evaluator = Evaluator(spec, make_backend(cfg), journal=out / "evaluations.jsonl")
 
     def score(programs):
         results = evaluator.evaluate(programs)

@@ -1,26 +1,46 @@
-"""Where trainings run: this process (``serial``), a pool of worker processes (``processes``) or Ray (``ray``).
+"""Where trainings run: this process (``serial``), worker processes (``processes``) or Ray (``ray``).
 
 :class:`Backend` maps a picklable function over argument tuples and yields the
 results in completion order, so callers can journal each one as soon as it is
-known. Worker processes use one torch thread each (several trainings side by
-side would oversubscribe the cores otherwise) and exit when the process that
-started them dies.
+known. A call whose worker dies (killed, out of memory, a crash in native code)
+or that runs past ``timeout`` seconds is retried ``retries`` times on a fresh
+worker, then given back as a :class:`JobFailed`; the other calls go on. An
+exception raised by the function itself is not retried (it would raise again)
+and also comes back as a :class:`JobFailed`.
+
+Worker processes use one torch thread each (several trainings side by side would
+oversubscribe the cores otherwise) and exit when the process that started them dies.
 """
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing as mp
 import os
 import time
+import traceback
+from collections import deque
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from multiprocessing.connection import wait
 from typing import Any
 
 BACKENDS = ("serial", "processes", "ray")
+_STARTED = "started"
+TIMEOUT_EXIT = 124  # exit code of a Ray worker that stopped itself at the timeout
+STARTUP_GRACE = 120.0  # seconds a fresh worker may take to import torch and pick its call up
+
+
+@dataclass
+class JobFailed:
+    """A call that raised, or crashed or hung its worker on every attempt."""
+
+    error: str
+    attempts: int
 
 
 def _exit_with_parent(parent: int) -> None:
-    # a pool worker outlives a killed parent and would finish its training for nothing
+    # a worker outlives a killed parent and would finish its training for nothing
     while True:
         time.sleep(1.0)
         if os.getppid() != parent:
@@ -36,11 +56,62 @@ def _worker_init(threads: int, parent: int) -> None:
     threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
 
 
-def _ray_call(fn: Callable[..., Any], args: tuple) -> Any:
+def _call(fn: Callable[..., Any], args: tuple) -> Any:
+    try:
+        return fn(*args)
+    except Exception as err:
+        return JobFailed(f"{type(err).__name__}: {err}\n{traceback.format_exc(limit=5)}", 1)
+
+
+def _worker_main(conn, parent: int) -> None:  # pragma: no cover - runs in the worker process
+    _worker_init(1, parent)
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):
+            return
+        if msg is None:
+            return
+        fn, args = msg
+        conn.send(_STARTED)  # the timeout counts from here, not from the worker's start-up
+        conn.send(_call(fn, args))
+
+
+def _ray_call(fn: Callable[..., Any], args: tuple, timeout: float | None) -> Any:
+    import threading
+
     import torch
 
     torch.set_num_threads(1)
-    return fn(*args)
+    done = threading.Event()
+    if timeout is not None:  # timed from the call's real start in the worker, not from its submission
+        threading.Thread(target=lambda: done.wait(timeout) or os._exit(TIMEOUT_EXIT), daemon=True).start()
+    try:
+        return _call(fn, args)
+    finally:
+        done.set()
+
+
+class _Worker:
+    """One long-lived worker process and its pipe."""
+
+    def __init__(self, ctx):
+        self.conn, child = ctx.Pipe()
+        self.process = ctx.Process(target=_worker_main, args=(child, os.getpid()), daemon=True)
+        self.process.start()
+        child.close()
+
+    def kill(self) -> None:
+        if self.process.is_alive():
+            self.process.kill()
+        self.process.join(5)
+        self.conn.close()
+
+    def stop(self) -> None:
+        with contextlib.suppress(BrokenPipeError, OSError):
+            self.conn.send(None)
+        self.process.join(5)
+        self.kill()
 
 
 class Backend:
@@ -50,39 +121,98 @@ class Backend:
         kind: ``serial``, ``processes`` or ``ray``.
         workers: processes for ``processes``, CPUs of a local Ray (default: one per core).
         address: a Ray cluster to connect to (``ray`` only; None starts a local one).
+        retries: further attempts for a call whose worker died or that timed out.
+        timeout: seconds one call may run (``processes`` and ``ray``; None: no limit).
     """
 
-    def __init__(self, kind: str = "processes", workers: int | None = None, address: str | None = None):
+    def __init__(
+        self,
+        kind: str = "processes",
+        workers: int | None = None,
+        address: str | None = None,
+        retries: int = 2,
+        timeout: float | None = None,
+    ):
         if kind not in BACKENDS:
             raise ValueError(f"unknown evaluator {kind!r}; accepted: {list(BACKENDS)}")
         if workers is not None and workers < 1:
             raise ValueError(f"evaluator.workers={workers!r} is invalid: must be >= 1 (or null: one per core)")
-        self.kind, self.address = kind, address
+        if retries < 0:
+            raise ValueError(f"evaluator.retries={retries!r} is invalid: must be >= 0")
+        if timeout is not None and not timeout > 0:
+            raise ValueError(f"evaluator.timeout={timeout!r} is invalid: must be > 0 seconds (or null: no limit)")
+        self.kind, self.address, self.retries, self.timeout = kind, address, retries, timeout
         self.workers = workers or os.cpu_count() or 1
-        self._pool: ProcessPoolExecutor | None = None
+        self._idle: list[_Worker] = []
         self._owns_ray = False
 
     def map_unordered(self, fn: Callable[..., Any], calls: Sequence[tuple]) -> Iterator[tuple[int, Any]]:
-        """``(i, fn(*calls[i]))`` for every call, in completion order (``fn`` must be picklable)."""
+        """``(i, fn(*calls[i]))`` for every call, in completion order; a :class:`JobFailed` for failed calls."""
         if self.kind == "serial":
             for i, args in enumerate(calls):
-                yield i, fn(*args)
+                yield i, _call(fn, args)
         elif self.kind == "ray":
             yield from self._map_ray(fn, calls)
         else:
-            if self._pool is None:
-                self._pool = ProcessPoolExecutor(
-                    self.workers,
-                    mp_context=mp.get_context("spawn"),
-                    initializer=_worker_init,
-                    initargs=(1, os.getpid()),
-                )
-            futures = {self._pool.submit(fn, *args): i for i, args in enumerate(calls)}
-            for fut in as_completed(futures):
-                yield futures[fut], fut.result()
+            yield from self._map_processes(fn, calls)
+
+    def _retry_or_fail(self, queue: deque, i: int, attempts: int, reason: str) -> JobFailed | None:
+        if attempts <= self.retries:
+            queue.append((i, attempts))
+            return None
+        return JobFailed(f"{reason} (attempt {attempts} of {self.retries + 1})", attempts)
+
+    def _map_processes(self, fn: Callable[..., Any], calls: Sequence[tuple]) -> Iterator[tuple[int, Any]]:
+        ctx = mp.get_context("spawn")
+        queue: deque[tuple[int, int]] = deque((i, 0) for i in range(len(calls)))  # (call, attempts so far)
+        running: dict[_Worker, tuple[int, int, float]] = {}  # worker -> (call, attempts, start)
+        try:
+            while queue or running:
+                while queue and len(running) < self.workers:
+                    w = self._idle.pop() if self._idle else _Worker(ctx)
+                    i, attempts = queue.popleft()
+                    w.conn.send((fn, calls[i]))
+                    # until the worker says it started, the clock runs from a start STARTUP_GRACE ahead
+                    running[w] = (i, attempts + 1, time.monotonic() + STARTUP_GRACE)
+                limit = None
+                if self.timeout is not None:
+                    limit = max(0.0, min(s for _, _, s in running.values()) + self.timeout - time.monotonic())
+                wait([w.conn for w in running] + [w.process.sentinel for w in running], limit)
+                for w, (i, attempts, start) in list(running.items()):
+                    result, reason = None, None
+                    try:
+                        while result is None and w.conn.poll():
+                            result = w.conn.recv()
+                            if result == _STARTED:
+                                result, start = None, time.monotonic()
+                                running[w] = (i, attempts, start)
+                    except (EOFError, OSError):
+                        pass
+                    if result is not None:
+                        del running[w]
+                        self._idle.append(w)
+                        if isinstance(result, JobFailed):
+                            result.attempts = attempts
+                        yield i, result
+                        continue
+                    if not w.process.is_alive():
+                        reason = f"worker died (exit code {w.process.exitcode})"
+                    elif self.timeout is not None and time.monotonic() - start > self.timeout:
+                        reason = f"timed out after {self.timeout:g} s"
+                    if reason is None:
+                        continue
+                    del running[w]
+                    w.kill()
+                    failed = self._retry_or_fail(queue, i, attempts, reason)
+                    if failed is not None:
+                        yield i, failed
+        finally:  # the caller stopped early (or failed): unfinished calls are not wanted
+            for w in running:
+                w.kill()
 
     def _map_ray(self, fn: Callable[..., Any], calls: Sequence[tuple]) -> Iterator[tuple[int, Any]]:
         import ray
+        from ray.exceptions import RayError, RayTaskError
 
         if not ray.is_initialized():
             if self.address:
@@ -90,20 +220,37 @@ class Backend:
             else:
                 ray.init(num_cpus=self.workers, include_dashboard=False, log_to_driver=False)
             self._owns_ray = not self.address
-        remote = ray.remote(num_cpus=1)(_ray_call)
+        remote = ray.remote(num_cpus=1, max_retries=0)(_ray_call)  # retries are ours, as for processes
         fn_ref = ray.put(fn)
-        pending = {remote.remote(fn_ref, args): i for i, args in enumerate(calls)}
-        while pending:
-            (done,), _ = ray.wait(list(pending), num_returns=1)
-            yield pending.pop(done), ray.get(done)
+        capacity = self.workers if not self.address else max(1, int(ray.cluster_resources().get("CPU", 1)))
+        queue: deque[tuple[int, int]] = deque((i, 0) for i in range(len(calls)))
+        pending: dict[Any, tuple[int, int]] = {}
+        try:
+            while queue or pending:
+                while queue and len(pending) < capacity:
+                    i, attempts = queue.popleft()
+                    pending[remote.remote(fn_ref, calls[i], self.timeout)] = (i, attempts + 1)
+                (ref,), _ = ray.wait(list(pending), num_returns=1)
+                i, attempts = pending.pop(ref)
+                try:
+                    result = ray.get(ref)
+                except RayTaskError as err:  # our wrapper catches the function's errors: a Ray-side one
+                    result = JobFailed(str(err), attempts)
+                except RayError as err:  # the worker died, or stopped itself at the timeout
+                    why = "worker died" + (f" or ran past the timeout of {self.timeout:g} s" if self.timeout else "")
+                    result = self._retry_or_fail(queue, i, attempts, f"{why} ({type(err).__name__})")
+                if result is not None:
+                    yield i, result
+        finally:
+            for ref in pending:
+                ray.cancel(ref, force=True)
 
     def close(self) -> None:
-        """Shut the worker pool (or the local Ray this backend started) down."""
+        """Stop the worker processes (or the local Ray this backend started)."""
         if self._owns_ray:
             import ray
 
             ray.shutdown()
             self._owns_ray = False
-        if self._pool is not None:
-            self._pool.shutdown(cancel_futures=True)
-            self._pool = None
+        while self._idle:
+            self._idle.pop().stop()

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 import traceback
 from collections.abc import Callable, Iterable
@@ -26,8 +25,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from revolverl.backends import BACKENDS, Backend
+from revolverl.backends import BACKENDS, Backend, JobFailed
 from revolverl.gp.program import RewardProgram
+from revolverl.journal import append_jsonl, read_jsonl
 
 __all__ = ["BACKENDS", "EvalResult", "EvalSpec", "Evaluator", "evaluate_expression", "read_journal"]
 
@@ -100,7 +100,7 @@ class Evaluator:
 
     Args:
         spec: task, PPO settings, seeds and fitness mode shared by every evaluation.
-        backend: ``serial``, ``processes`` or ``ray``.
+        backend: a :class:`~revolverl.backends.Backend`, or its kind: ``serial``, ``processes`` or ``ray``.
         workers: processes for ``processes``, CPUs of a local Ray (default: one per core).
         address: a Ray cluster to connect to (``ray`` only; None starts a local one).
         journal: path of ``evaluations.jsonl`` (None: no journal).
@@ -110,14 +110,14 @@ class Evaluator:
     def __init__(
         self,
         spec: EvalSpec,
-        backend: str = "processes",
+        backend: str | Backend = "processes",
         workers: int | None = None,
         journal: Path | None = None,
         evaluate_fn: Callable[[EvalSpec, str], EvalResult] = evaluate_expression,
         address: str | None = None,
     ):
         self.spec, self.evaluate_fn = spec, evaluate_fn
-        self.backend = Backend(backend, workers, address)
+        self.backend = backend if isinstance(backend, Backend) else Backend(backend, workers, address)
         self.journal = Path(journal) if journal is not None else None
         self.cache: dict[str, EvalResult] = {}
         self.hits = 0
@@ -135,18 +135,17 @@ class Evaluator:
                 self.hits += 1
             else:
                 todo[k] = str(p)
-        for result in self._run(list(todo.values())):
+        for result in self._run(list(todo.items())):
             self.cache[result.key] = result
             if self.journal is not None:
-                with self.journal.open("a", encoding="utf-8") as fh:
-                    fh.write(result.to_json() + "\n")
-                    fh.flush()
-                    os.fsync(fh.fileno())
+                append_jsonl(self.journal, result.to_json())
         return [self.cache[k] for k in keys]
 
-    def _run(self, expressions: list[str]) -> Iterable[EvalResult]:
-        calls = [(self.spec, e) for e in expressions]
-        for _, result in self.backend.map_unordered(self.evaluate_fn, calls):
+    def _run(self, todo: list[tuple[str, str]]) -> Iterable[EvalResult]:
+        calls = [(self.spec, expression) for _, expression in todo]
+        for i, result in self.backend.map_unordered(self.evaluate_fn, calls):
+            if isinstance(result, JobFailed):  # the worker died, hung or raised: the worst fitness
+                result = EvalResult(todo[i][0], todo[i][1], self.spec.worst, error=result.error)
             yield result
 
     def close(self) -> None:
@@ -155,16 +154,11 @@ class Evaluator:
 
 
 def read_journal(path: Path) -> list[EvalResult]:
-    """Results in a journal; a truncated last line (a killed write) is skipped."""
+    """Results in a journal; a truncated last line (a killed write) is dropped and cut off the file."""
     out = []
-    lines = path.read_text(encoding="utf-8").splitlines()
-    for i, line in enumerate(lines):
-        if not line.strip():
-            continue
+    for i, record in enumerate(read_jsonl(path)):
         try:
-            out.append(EvalResult(**json.loads(line)))
-        except (json.JSONDecodeError, TypeError) as err:
-            if i == len(lines) - 1:
-                break  # an interrupted append
-            raise ValueError(f"journal {str(path)!r} line {i + 1} is corrupt: {err}") from None
+            out.append(EvalResult(**record))
+        except TypeError as err:
+            raise ValueError(f"journal {str(path)!r} record {i + 1} is not an evaluation: {err}") from None
     return out

@@ -3,3 +3,5 @@
 backend: ray
 workers: null
 address: null
+retries: 2         # further attempts for a training whose worker died or that timed out
+timeout: null      # seconds one training may run before its worker is stopped (null: no limit)

@@ -11,7 +11,9 @@ programs are stored as expressions, so a checkpoint is data, never code.
 from __future__ import annotations
 
 import json
+import os
 import random
+import warnings
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -65,6 +67,11 @@ class EvolutionConfig:
         for name, ok, accepted in checks:
             if not ok:
                 raise ValueError(f"gp.{name}={getattr(self, name)!r} is invalid: must be {accepted}")
+
+
+def previous_checkpoint(path: Path) -> Path:
+    """Where :meth:`Evolution.save` keeps the checkpoint it replaced (``checkpoint.prev.json``)."""
+    return path.with_name(f"{path.stem}.prev{path.suffix}")
 
 
 @dataclass
@@ -204,15 +211,34 @@ class Evolution:
         }
 
     def save(self, path: Path, meta: dict[str, Any]) -> None:
-        """Write the checkpoint atomically."""
-        atomic_write_text(path, json.dumps(self.state(meta)) + "\n")
+        """Write the checkpoint atomically; the one it replaces is kept as :func:`previous_checkpoint`."""
+        path = Path(path)
+        text = json.dumps(self.state(meta)) + "\n"
+        if path.exists():
+            os.replace(path, previous_checkpoint(path))
+        atomic_write_text(path, text)
 
     def load(self, path: Path, meta: dict[str, Any]) -> None:
         """Restore from a checkpoint of the same task and format.
 
+        A checkpoint that is missing or unreadable (a disk that lost its last write, a
+        kill between the two renames of :meth:`save`) falls back, with a warning, to the
+        previous generation's (:func:`previous_checkpoint`); the evaluator's journal still
+        holds the trainings done since, so none is repeated.
+
         Raises:
-            ValueError: missing, corrupt, another format version, or another task.
+            ValueError: neither is readable, another format version, or another task.
         """
+        path, prev = Path(path), previous_checkpoint(Path(path))
+        try:
+            return self._load(path, meta)
+        except ValueError as err:
+            if "is from" in str(err) or "format version" in str(err) or not prev.exists():
+                raise
+            warnings.warn(f"{err}; resuming from the previous checkpoint {str(prev)!r}", stacklevel=2)
+        self._load(prev, meta)
+
+    def _load(self, path: Path, meta: dict[str, Any]) -> None:
         try:
             data = json.loads(Path(path).read_text(encoding="utf-8"))
         except FileNotFoundError:
