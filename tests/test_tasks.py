@@ -73,7 +73,7 @@ def _done_values(td, key="episode_fitness"):
 
 
 def test_taxi_optimal_route_scores_time_limit_minus_route_length():
-    task = tasks.get("taxi")
+    task = tasks.get("taxi", native=False)  # reads the gymnasium env's state
     tenv = make_env(task, "original", num_envs=1, seed=3)
     td = tenv.reset()
     gym_env = tenv.base_env.envs[0].unwrapped
@@ -111,7 +111,7 @@ def test_taxi_optimal_route_scores_time_limit_minus_route_length():
 
 
 def test_taxi_undelivered_scores_zero_and_decode_matches_gymnasium():
-    task = tasks.get("taxi")
+    task = tasks.get("taxi", native=False)
     env = make_env(task, "original", num_envs=2, seed=0)
     td = env.rollout(200, policy=Fixed(torch.zeros(2, dtype=torch.long)))  # always south
     assert td["next", "done"][:, -1].all()

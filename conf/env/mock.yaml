@@ -4,7 +4,3 @@ env:
   name: mock
   options: {}            # task factory options, e.g. {derived_blocks: true}
   quick_frames: 4096       # algo.frames under experiment=quick
-algo:
-  num_envs: 4
-  minibatch_size: 256
-  epochs: 2

@@ -6,10 +6,11 @@ from functools import partial
 from pathlib import Path
 
 import torch
-from torchrl.envs import ParallelEnv, TransformedEnv
+from torchrl.envs import EnvBase, ParallelEnv, TransformedEnv
 from torchrl.envs.transforms import Compose
 
 from revolverl.envs.batched import TaskEnv
+from revolverl.envs.native import NativeTaskEnv
 from revolverl.envs.transforms import EpisodeFitness, EpisodeStat, EvolvedReward, RewardSpec
 from revolverl.gp.program import RewardProgram
 from revolverl.tasks.base import Task
@@ -45,8 +46,10 @@ def parse_reward(spec: str | RewardSpec | RewardProgram, task: Task) -> RewardSp
     raise ValueError(f"unknown reward spec {spec!r}; accepted: {REWARD_SPEC_HELP}")
 
 
-def _base_env(task: Task, num_envs: int, seed: int, device: str, features: list[str] | None) -> TaskEnv:
-    return TaskEnv(task, num_envs=num_envs, seed=seed, device=device, features=features)
+def _base_env(task: Task, num_envs: int, seed: int, device: str, features: list[str] | None) -> EnvBase:
+    # the task's ``native`` option (on by default for taxi, blackjack, cartpole) picks the tensor simulator
+    cls = NativeTaskEnv if task.options.get("native", False) else TaskEnv
+    return cls(task, num_envs=num_envs, seed=seed, device=device, features=features)
 
 
 def make_env(
@@ -80,8 +83,10 @@ def make_env(
     else:
         features = spec.program.used_features if spec.program is not None else []
     if num_workers > 1:
+        # ParallelEnv refuses an empty ``features`` spec: workers then write one feature, which EvolvedReward drops
+        worker_features = list(task.features)[:1] if features == [] else features
         factories = [
-            partial(_base_env, task, num_envs, seed + w * num_envs, "cpu", features) for w in range(num_workers)
+            partial(_base_env, task, num_envs, seed + w * num_envs, "cpu", worker_features) for w in range(num_workers)
         ]
         base = ParallelEnv(num_workers, factories, device=device)
     else:

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from revolverl.tasks.base import Metric, StepBatch, Task, register
+from revolverl.tasks.toy_text import native_options
 
 
 @dataclass
@@ -34,8 +35,10 @@ class CartPoleTask(Task):
 
 
 @register("cartpole")
-def cartpole(**kw) -> Task:
+def cartpole(native: bool = True, **kw) -> Task:
+    """CartPole-v1; ``native`` (default) steps :class:`revolverl.envs.native.CartPoleSim`, ``False`` gymnasium."""
     kw.setdefault("prev_features", True)
+    native_options("cartpole", native, kw)
     return CartPoleTask(
         name="cartpole",
         env_id="CartPole-v1",

@@ -9,6 +9,19 @@ import numpy as np
 from revolverl.tasks.base import Metric, StepBatch, Task, register
 
 
+def native_options(name: str, native: bool, kw: dict) -> None:
+    """Put the ``native`` switch (tensor simulator or gymnasium envs) into the task's ``options``.
+
+    Raises:
+        ValueError: ``native`` is not a bool.
+    """
+    if not isinstance(native, bool):
+        raise ValueError(
+            f"env {name!r}: options.native={native!r}; accepted: true (native simulator), false (gymnasium)"
+        )
+    kw["options"] = {**kw.get("options", {}), "native": native}
+
+
 @dataclass
 class TaxiTask(Task):
     """Taxi: M is the steps left (time limit minus steps used) on delivery, 0 otherwise.
@@ -56,8 +69,10 @@ class TaxiTask(Task):
 
 
 @register("taxi")
-def taxi(**kw) -> Task:
+def taxi(native: bool = True, **kw) -> Task:
+    """Taxi-v4; ``native`` (default) steps :class:`revolverl.envs.native.TaxiSim`, ``False`` gymnasium envs."""
     kw.setdefault("prev_features", True)
+    native_options("taxi", native, kw)
     return TaxiTask(
         name="taxi",
         env_id="Taxi-v4",
@@ -109,8 +124,10 @@ class BlackjackTask(Task):
 
 
 @register("blackjack")
-def blackjack(**kw) -> Task:
+def blackjack(native: bool = True, **kw) -> Task:
+    """Blackjack-v1; ``native`` (default) steps :class:`revolverl.envs.native.BlackjackSim`, ``False`` gymnasium."""
     kw.setdefault("prev_features", True)
+    native_options("blackjack", native, kw)
     return BlackjackTask(
         name="blackjack",
         env_id="Blackjack-v1",
