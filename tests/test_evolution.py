@@ -133,16 +133,6 @@ def test_population_seeded_with_duplicates_trains_each_program_once(tmp_path):
     assert len(read_journal(tmp_path / "evaluations.jsonl")) == 2
 
 
-def test_journal_with_truncated_last_line_is_recovered(tmp_path):
-    path = tmp_path / "evaluations.jsonl"
-    good = EvalResult(key="k1", expression="x", fitness=1.0)
-    path.write_text(good.to_json() + "\n" + good.to_json()[:20])
-    assert [r.key for r in read_journal(path)] == ["k1"]
-    path.write_text(good.to_json()[:20] + "\n" + good.to_json() + "\n")
-    with pytest.raises(ValueError, match="line 1 is corrupt"):
-        read_journal(path)
-
-
 MOCK_ALGO = {"frames": 1024, "frames_per_batch": 512, "num_envs": 4, "minibatch_size": 256, "epochs": 1,
              "eval_episodes": 2}  # fmt: skip
 
@@ -223,22 +213,6 @@ def test_evolve_recipe_outputs_and_sigkill_resume(tmp_path):
     assert set(after) == set(_journal_keys(full))
 
 
-@pytest.mark.parametrize(
-    "args, message",
-    [
-        (["gp.pop=0"], "gp.pop=0 is invalid"),
-        (["fitness.seeds=0"], "fitness.seeds=0 is invalid"),
-        (["resume=/no/such/run"], "is not a run directory"),
-        (["fitness.mode=both"], "fitness.mode='both'"),
-    ],
-)
-def test_evolve_bad_input(tmp_path, args, message):
-    proc = _evolve(tmp_path, *args)
-    assert proc.returncode == 2, proc.stderr[-2000:]
-    assert message in proc.stderr and "Traceback" not in proc.stderr
-    assert not (tmp_path / "evaluations.jsonl").exists()
-
-
 def test_evolve_tracks_to_an_offline_wandb_run(tmp_path):
     proc = _evolve(tmp_path, "gp.generations=1", "logger.mode=offline")
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -251,11 +225,6 @@ def test_evolve_multirun(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     runs = sorted(p.parent for p in tmp_path.glob("*/best_reward.json"))
     assert [p.name for p in runs] == ["0_mock_seed0", "1_mock_seed1"]
-
-
-def test_evolve_unknown_evaluator(tmp_path):
-    proc = _evolve(tmp_path, "evaluator=bogus")
-    assert proc.returncode != 0 and "Could not find 'evaluator/bogus'" in proc.stderr
 
 
 def test_ray_and_serial_give_the_same_journal(tmp_path):

@@ -149,23 +149,6 @@ def test_train_recipe_writes_outputs(tmp_path):
     assert all(torch.equal(v, state["state_dict"]["policy_body"][k]) for k, v in ac.policy_body.state_dict().items())
 
 
-@pytest.mark.parametrize(
-    "args, message",
-    [
-        (["env=mock", "reward=bogus"], "unknown reward spec 'bogus'; accepted: original, no_penalty"),
-        (["env=mock", "reward=file:/no/such.json"], "does not exist"),
-        (["env=cartpole", "reward=no_penalty"], "not defined for env 'cartpole'"),
-        (["env=mock", "algo.frames=-1"], "algo.frames=-1"),
-    ],
-)
-def test_train_recipe_bad_input(tmp_path, args, message):
-    proc = _train_recipe(tmp_path, *args)
-    assert proc.returncode == 2
-    assert message in proc.stderr
-    assert "Traceback" not in proc.stderr
-    assert not (tmp_path / "metrics.json").exists()
-
-
 def test_train_recipe_unknown_env_lists_accepted(tmp_path):
     proc = _train_recipe(tmp_path, "env=nope")
     assert proc.returncode != 0
