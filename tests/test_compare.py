@@ -28,7 +28,7 @@ def _non_blank(path: Path) -> bool:
     "env, extra, penalty",
     [
         ("cartpole", ["algo.frames=2048"], False),
-        ("taxi", ["algo.frames=2048", "algo.frames_per_batch=1024"], False),
+        ("taxi", ["algo.num_envs=8", "algo.frames=4096", "algo.frames_per_batch=512"], False),
         (
             "hopper",
             ["algo.frames=2048", "algo.frames_per_batch=512", "eval_episodes=4"],
