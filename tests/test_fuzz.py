@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 from revolverl.gp import RewardProgram
 from revolverl.gp.compile import CompiledProgram
+from revolverl.gp.program import FORMAT, FORMAT_VERSION
 from revolverl.gp.vm import Assembly
 
 F = {"x": float, "y": float, "flag": bool}
@@ -64,9 +65,9 @@ def test_no_eval_or_exec_while_parsing_or_compiling(monkeypatch, tmp_path):
         with pytest.raises(ValueError):
             RewardProgram.from_string(hostile, F)
     path = tmp_path / "reward.json"
-    path.write_text(json.dumps({"format": "revolverl-reward", "version": 1, "features": {"x": "float"},
+    path.write_text(json.dumps({"format": FORMAT, "version": FORMAT_VERSION, "features": {"x": "float"},
                                 "expression": "__import__('os')"}))  # fmt: skip
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="cannot parse"):
         RewardProgram.load(path)
     p = RewardProgram.from_string("if_float(flag, div(x, y), mul(x, -1.5))", F)
     compiled = CompiledProgram(list(p.tree), F)  # the tree -> postfix plan -> register-machine code
