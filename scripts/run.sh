@@ -4,7 +4,7 @@
 #   bash scripts/run.sh env=taxi experiment=quick
 #   bash scripts/run.sh env=ant gp.pop=50
 # With no arguments: CartPole on the quick budget (8 programs, 4 generations, 50k frames each;
-# about 6 minutes on 2 CPU cores).
+# about 4 minutes on 2 CPU cores).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
