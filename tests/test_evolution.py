@@ -275,7 +275,8 @@ def test_same_config_and_seed_give_an_identical_journal(tmp_path):
     for run, seed in zip(runs, (4, 4, 5), strict=True):
         proc = _evolve(run, "gp.generations=2", f"seed={seed}")
         assert proc.returncode == 0, proc.stderr[-2000:]
-    a, b, c = ([_without_times(json.loads(x)) for x in (r / "evaluations.jsonl").read_text().splitlines()] for r in runs)
+    a, b, c = ([_without_times(json.loads(x)) for x in (r / "evaluations.jsonl").read_text().splitlines()]
+               for r in runs)  # fmt: skip
     assert a == b  # every program, key, per-seed figure and frame count, in the same order
     assert a != c  # and the seed matters
     assert (runs[0] / "logbook.csv").read_text() == (runs[1] / "logbook.csv").read_text()

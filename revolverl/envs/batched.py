@@ -30,6 +30,40 @@ def feature_spec(task: Task, batch: tuple[int, ...], names: list[str] | None = N
     return Composite(specs, shape=batch)
 
 
+def check_env_args(task: Task, num_envs: int, features: list[str] | None) -> list[str]:
+    """Validate a batched env's arguments; the feature names it writes.
+
+    Raises:
+        ValueError: ``num_envs < 1`` or a feature the task does not have (named, with the accepted ones).
+    """
+    if num_envs < 1:
+        raise ValueError(f"num_envs={num_envs}: need at least 1")
+    unknown = sorted(set(features or ()) - set(task.features))
+    if unknown:
+        raise ValueError(f"features {unknown} are not features of env {task.name!r}; accepted: {list(task.features)}")
+    return list(task.features) if features is None else list(features)
+
+
+def output_specs(
+    task: Task, batch: tuple[int, ...], feature_names: list[str]
+) -> tuple[Composite, Unbounded, Composite]:
+    """Observation, reward and done specs every batched task env shares (the action spec is the env's)."""
+    observation = Composite(
+        observation=Unbounded((*batch, task.obs_dim), dtype=torch.float32),
+        features=feature_spec(task, batch, feature_names),
+        metric_term=Unbounded((*batch, 1), dtype=torch.float64),
+        reward_penalty=Unbounded((*batch, 1), dtype=torch.float32),
+        shape=batch,
+    )
+    done = Composite(
+        done=Categorical(2, (*batch, 1), dtype=torch.bool),
+        terminated=Categorical(2, (*batch, 1), dtype=torch.bool),
+        truncated=Categorical(2, (*batch, 1), dtype=torch.bool),
+        shape=batch,
+    )
+    return observation, Unbounded((*batch, 1), dtype=torch.float32), done
+
+
 class TaskEnv(EnvBase):
     """``num_envs`` gymnasium envs of ``task`` in this process, batch size ``[num_envs]``.
 
@@ -50,14 +84,7 @@ class TaskEnv(EnvBase):
         device: str | torch.device = "cpu",
         features: list[str] | None = None,
     ):
-        if num_envs < 1:
-            raise ValueError(f"num_envs={num_envs}: need at least 1")
-        unknown = sorted(set(features or ()) - set(task.features))
-        if unknown:
-            raise ValueError(
-                f"features {unknown} are not features of env {task.name!r}; accepted: {list(task.features)}"
-            )
-        self.feature_names = list(task.features) if features is None else list(features)
+        self.feature_names = check_env_args(task, num_envs, features)
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         self.task = task
         self.num_envs = num_envs
@@ -74,13 +101,7 @@ class TaskEnv(EnvBase):
     def _make_specs(self) -> None:
         e = (self.num_envs,)
         task = self.task
-        self.observation_spec = Composite(
-            observation=Unbounded((*e, task.obs_dim), dtype=torch.float32),
-            features=feature_spec(task, e, self.feature_names),
-            metric_term=Unbounded((*e, 1), dtype=torch.float64),
-            reward_penalty=Unbounded((*e, 1), dtype=torch.float32),
-            shape=e,
-        )
+        self.observation_spec, self.reward_spec, self.done_spec = output_specs(task, e, self.feature_names)
         if task.discrete_actions:
             self.action_spec = Categorical(task.discrete_actions, shape=e, dtype=torch.int64)
         else:
@@ -88,13 +109,6 @@ class TaskEnv(EnvBase):
             low = torch.as_tensor(space.low, dtype=torch.float32).expand(*e, -1)
             high = torch.as_tensor(space.high, dtype=torch.float32).expand(*e, -1)
             self.action_spec = Bounded(low, high, shape=(*e, space.shape[0]), dtype=torch.float32)
-        self.reward_spec = Unbounded((*e, 1), dtype=torch.float32)
-        self.done_spec = Composite(
-            done=Categorical(2, (*e, 1), dtype=torch.bool),
-            terminated=Categorical(2, (*e, 1), dtype=torch.bool),
-            truncated=Categorical(2, (*e, 1), dtype=torch.bool),
-            shape=e,
-        )
 
     def _set_seed(self, seed: int | None) -> None:
         self._seed = 0 if seed is None else int(seed)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -200,10 +200,3 @@ def train(
     env.close()
     result.wall_time = time.perf_counter() - t0
     return result
-
-
-def config_dict(cfg: DQNConfig) -> dict:
-    """The config as plain data."""
-    d = asdict(cfg)
-    d["hidden"] = list(cfg.hidden)
-    return d

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
@@ -288,10 +288,3 @@ class _Update:
                     self.step(self.loss.on_normalized(*(t[idx] for t in tensors)))
                 else:
                     self.step(dict(self.loss(data[idx]).items()))
-
-
-def config_dict(cfg: PPOConfig) -> dict:
-    """The config as plain data (for metrics files)."""
-    d = asdict(cfg)
-    d["hidden"] = list(cfg.hidden)
-    return d

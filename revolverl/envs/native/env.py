@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import torch
 from tensordict import TensorDict, TensorDictBase
-from torchrl.data import Categorical, Composite, Unbounded
+from torchrl.data import Categorical
 from torchrl.envs import EnvBase
 
-from revolverl.envs.batched import feature_spec
+from revolverl.envs.batched import check_env_args, output_specs
 from revolverl.envs.native.base import NativeSim
 from revolverl.envs.native.blackjack import BlackjackSim
 from revolverl.envs.native.cartpole import CartPoleSim
@@ -67,15 +67,8 @@ class NativeTaskEnv(EnvBase):
         device: str | torch.device = "cpu",
         features: list[str] | None = None,
     ):
-        if num_envs < 1:
-            raise ValueError(f"num_envs={num_envs}: need at least 1")
-        unknown = sorted(set(features or ()) - set(task.features))
-        if unknown:
-            raise ValueError(
-                f"features {unknown} are not features of env {task.name!r}; accepted: {list(task.features)}"
-            )
+        self.feature_names = check_env_args(task, num_envs, features)
         sim_cls = simulator_for(task)
-        self.feature_names = list(task.features) if features is None else list(features)
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         self.task = task
         self.num_envs = num_envs
@@ -105,22 +98,8 @@ class NativeTaskEnv(EnvBase):
 
     def _make_specs(self) -> None:
         e = (self.num_envs,)
-        task = self.task
-        self.observation_spec = Composite(
-            observation=Unbounded((*e, task.obs_dim), dtype=torch.float32),
-            features=feature_spec(task, e, self.feature_names),
-            metric_term=Unbounded((*e, 1), dtype=torch.float64),
-            reward_penalty=Unbounded((*e, 1), dtype=torch.float32),
-            shape=e,
-        )
-        self.action_spec = Categorical(task.discrete_actions, shape=e, dtype=torch.int64)
-        self.reward_spec = Unbounded((*e, 1), dtype=torch.float32)
-        self.done_spec = Composite(
-            done=Categorical(2, (*e, 1), dtype=torch.bool),
-            terminated=Categorical(2, (*e, 1), dtype=torch.bool),
-            truncated=Categorical(2, (*e, 1), dtype=torch.bool),
-            shape=e,
-        )
+        self.observation_spec, self.reward_spec, self.done_spec = output_specs(self.task, e, self.feature_names)
+        self.action_spec = Categorical(self.task.discrete_actions, shape=e, dtype=torch.int64)
 
     def _set_seed(self, seed: int | None) -> None:
         self.generator.manual_seed(0 if seed is None else int(seed))
