@@ -23,11 +23,11 @@ from tqdm import tqdm
 
 from revolverl.analysis import plot_learning_curves, plot_tac, plot_violins
 from revolverl.backends import JobFailed
-from revolverl.compare import CompareSpec, markdown, reward_label, run_reward, summarize, training_curve
+from revolverl.compare import CompareSpec, empty_run, markdown, reward_label, run_reward, summarize, training_curve
 from revolverl.envs import parse_reward
 from revolverl.gp.program import atomic_write_text
 from revolverl.journal import append_jsonl, read_jsonl
-from revolverl.rl import algo_dict
+from revolverl.rl import algo_config, algo_dict
 from revolverl.tracking import Tracker
 
 
@@ -66,6 +66,9 @@ def compare_main(cfg: DictConfig) -> None:
         out = Path(str(cfg.resume)).expanduser()
         if not (out / "runs.jsonl").is_file():
             raise UserError(f"resume={str(cfg.resume)!r} is not a compare run: it has no runs.jsonl")
+        before = OmegaConf.load(out / "config.yaml") if (out / "config.yaml").is_file() else None
+        if before is not None and (before.env.name != task.name or algo_config(before.algo) != algo):
+            raise UserError(f"resume={str(cfg.resume)!r} trained with other env or algo settings; resume with the same")
     seeds = [int(cfg.seed) + i for i in range(int(cfg.seeds))]
     options = OmegaConf.to_container(cfg.env.options, resolve=True) if cfg.env.get("options") else {}
     spec = CompareSpec(task.name, options, algo_dict(algo), int(cfg.eval_episodes))
@@ -88,9 +91,7 @@ def compare_main(cfg: DictConfig) -> None:
         with tqdm(total=len(calls), desc=f"compare {task.name}", unit="run") as bar:
             for i, run in backend.map_unordered(run_reward, calls):
                 if isinstance(run, JobFailed):  # the worker died or hung on every attempt
-                    _, reward, seed = calls[i]
-                    run = {"reward": reward, "seed": seed, "F_train": math.nan, "F_post": math.nan, "curve": [],
-                           "episodes": {}, "frames": 0, "wall_time": 0.0, "error": run.error}  # fmt: skip
+                    run = empty_run(calls[i][1], calls[i][2], run.error)
                 append_jsonl(journal, run)
                 runs.append(run)
                 bar.update(1)

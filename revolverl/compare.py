@@ -54,6 +54,12 @@ def reward_label(spec: str) -> str:
     return spec
 
 
+def empty_run(reward: str, seed: int, error: str | None = None) -> dict[str, Any]:
+    """The record of a training with no results yet (or a failed one, with its ``error``)."""
+    return {"reward": reward, "seed": seed, "F_train": math.nan, "F_post": math.nan, "curve": [], "episodes": {},
+            "frames": 0, "wall_time": 0.0, "error": error}  # fmt: skip
+
+
 def run_reward(spec: CompareSpec, reward: str, seed: int) -> dict[str, Any]:
     """Train on ``reward`` with ``seed``, then run the evaluation episodes (runs in workers).
 
@@ -68,8 +74,7 @@ def run_reward(spec: CompareSpec, reward: str, seed: int) -> dict[str, Any]:
     from revolverl.rl import algo_config, algos, evaluate
 
     t0 = time.perf_counter()
-    out: dict[str, Any] = {"reward": reward, "seed": seed, "F_train": math.nan, "F_post": math.nan, "curve": [],
-                           "episodes": {}, "frames": 0, "wall_time": 0.0, "error": None}  # fmt: skip
+    out = empty_run(reward, seed)
     try:
         task = tasks.get(spec.task, **spec.task_options)
         cfg = algo_config(spec.algo)

@@ -74,11 +74,12 @@ def test_compare_resume_keeps_finished_trainings_and_bad_input(tmp_path):
     assert (tmp_path / "runs.jsonl").read_text().startswith(before) and len(lines) == 2  # only the new reward trained
     assert "expr:velocity" in json.loads((tmp_path / "comparison.json").read_text())["rewards"]
     for bad, message in [
-        ("rewards=[original,bogus]", "unknown reward spec 'bogus'; accepted: original, no_penalty"),
-        ("rewards=['expr:add(velocity)']", "add"),
-        ("algo=dqn", "algo=dqn needs discrete actions"),
+        (["rewards=[original,bogus]"], "unknown reward spec 'bogus'; accepted: original, no_penalty"),
+        (["rewards=['expr:add(velocity)']"], "add"),
+        (["algo=dqn"], "algo=dqn needs discrete actions"),
+        ([f"resume={tmp_path}", "algo.frames=2048"], "trained with other env or algo settings"),
     ]:
-        proc = _recipe("compare", tmp_path / "bad", *args, bad)
+        proc = _recipe("compare", tmp_path / "bad", *args, *bad)
         assert proc.returncode != 0 and message in proc.stderr, (bad, proc.stderr[-1500:])
     assert (tmp_path / "runs.jsonl").read_text().splitlines() == lines  # nothing written over
 
