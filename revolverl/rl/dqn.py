@@ -26,7 +26,7 @@ from torchrl.objectives import DQNLoss, HardUpdate
 
 from revolverl.envs.make import make_env
 from revolverl.envs.transforms import RewardSpec
-from revolverl.rl.ppo import TrainResult, finished_episodes
+from revolverl.rl.ppo import TrainResult, seed_run
 from revolverl.tasks.base import Task
 
 ACTIVATIONS = {"relu": nn.ReLU, "tanh": nn.Tanh}
@@ -124,10 +124,7 @@ def train(
     from revolverl.rl.algos import check_task
 
     check_task(cfg, task)
-    if cfg.threads > 0:
-        torch.set_num_threads(cfg.threads)
-    torch.manual_seed(seed)
-    np.random.seed(seed % 2**32)
+    seed_run(cfg.threads, seed)
     t0 = time.perf_counter()
     env = make_env(task, reward, cfg.num_envs, seed, device=cfg.device)
     net = MLP(
@@ -173,11 +170,7 @@ def train(
     window: dict[str, list[float]] = {"fitness": [], "original_return": [], "return": []}
     next_point = CURVE_FRAMES
     for batch in collector:
-        result.frames += batch.numel()
-        ep = finished_episodes(batch)
-        result.train_fitness += ep["fitness"].tolist()
-        result.train_original_returns += ep["original_return"].tolist()
-        result.train_returns += ep["return"].tolist()
+        ep = result.record(batch)
         for k in window:
             window[k] += ep[k].tolist()
         if result.frames >= next_point or result.frames >= total:  # one curve row per CURVE_FRAMES, as PPO's

@@ -114,6 +114,15 @@ class TrainResult:
     wall_time: float = 0.0
     model: ActorCritic | None = None
 
+    def record(self, batch: TensorDictBase) -> dict[str, torch.Tensor]:
+        """Count a collected batch's frames and keep its finished episodes; returns those episodes."""
+        self.frames += batch.numel()
+        ep = finished_episodes(batch)
+        self.train_fitness += ep["fitness"].tolist()
+        self.train_original_returns += ep["original_return"].tolist()
+        self.train_returns += ep["return"].tolist()
+        return ep
+
     @property
     def F_train(self) -> float:
         """Mean M over all episodes finished during training (NaN if none finished)."""
@@ -129,6 +138,14 @@ def finished_episodes(batch: TensorDictBase) -> dict[str, torch.Tensor]:
         "original_return": nxt.get("episode_original_return").squeeze(-1)[done],
         "return": nxt.get("episode_return").squeeze(-1)[done],
     }
+
+
+def seed_run(threads: int, seed: int) -> None:
+    """Set torch's thread count (``threads > 0``) and seed torch and numpy for one training run."""
+    if threads > 0:
+        torch.set_num_threads(threads)
+    torch.manual_seed(seed)
+    np.random.seed(seed % 2**32)
 
 
 def train(
@@ -147,10 +164,7 @@ def train(
         seed: seeds torch, the envs and the collector.
         progress: called with (frames so far, total frames) after each iteration.
     """
-    if cfg.threads > 0:
-        torch.set_num_threads(cfg.threads)
-    torch.manual_seed(seed)
-    np.random.seed(seed % 2**32)
+    seed_run(cfg.threads, seed)
     t0 = time.perf_counter()
     env = make_env(task, reward, cfg.num_envs, seed, cfg.num_workers, cfg.device)
     ac = make_actor_critic(
@@ -172,11 +186,7 @@ def train(
     )
     result = TrainResult(model=ac)
     for it, batch in enumerate(collector):
-        result.frames += batch.numel()
-        ep = finished_episodes(batch)
-        result.train_fitness += ep["fitness"].tolist()
-        result.train_original_returns += ep["original_return"].tolist()
-        result.train_returns += ep["return"].tolist()
+        ep = result.record(batch)
         mean = [
             float(ep[k].mean()) if ep[k].numel() else float("nan") for k in ("fitness", "original_return", "return")
         ]
