@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing as mp
 import os
+import threading
 import time
 import traceback
 from collections import deque
@@ -24,6 +25,8 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import wait
 from typing import Any
+
+from revolverl import WORKER_ENV
 
 BACKENDS = ("serial", "processes", "ray")
 _STARTED = "started"
@@ -48,8 +51,6 @@ def _exit_with_parent(parent: int) -> None:
 
 
 def _worker_init(threads: int, parent: int) -> None:
-    import threading
-
     import torch
 
     torch.set_num_threads(threads)
@@ -78,8 +79,6 @@ def _worker_main(conn, parent: int) -> None:  # pragma: no cover - runs in the w
 
 
 def _ray_call(fn: Callable[..., Any], args: tuple, timeout: float | None) -> Any:
-    import threading
-
     import torch
 
     torch.set_num_threads(1)
@@ -98,7 +97,17 @@ class _Worker:
     def __init__(self, ctx):
         self.conn, child = ctx.Pipe()
         self.process = ctx.Process(target=_worker_main, args=(child, os.getpid()), daemon=True)
-        self.process.start()
+        # in the worker's environment only: it asks the kernel to kill it with this process
+        # (revolverl/__init__.py). The kernel does that when the starting *thread* ends, so only
+        # workers started by the main thread ask.
+        main = threading.current_thread() is threading.main_thread()
+        if main:
+            os.environ[WORKER_ENV] = str(os.getpid())
+        try:
+            self.process.start()
+        finally:
+            if main:
+                os.environ.pop(WORKER_ENV, None)
         child.close()
 
     def kill(self) -> None:
