@@ -5,19 +5,40 @@ All train PPO on the original reward of ``--task`` for ``--frames`` frames per l
 minibatches of ``--minibatch-size``, lr 1e-3 annealed, gamma 0.98, GAE lambda 0.8, clip 0.2,
 value coefficient 0.5, grad-norm 0.5, 64x64 tanh MLPs, observation normalisation, one torch
 thread. Prints the aggregate training frames per second (all learners' frames over the
-wall time, set-up included) of each and the ratio population / sequential last.
+wall time, set-up included) of each and the ratio population / sequential last. For a
+MuJoCo task it also measures the raw physics rate (``mj_step`` of ``frame_skip`` substeps on
+the task's model, one core, times the cores) and prints the population's share of it;
+``--profile`` times the population's phases (physics, vectorised step, resets, policy,
+update) with wall-clock timers around them.
 
-    python bench/bench_population.py [--k 16] [--frames 24576] [--task cartpole|hopper] [--sb3]
+    python bench/bench_population.py [--k 16] [--frames 24576] [--task cartpole|hopper] [--sb3] [--profile]
+    python bench/bench_population.py --task hopper --k 16 --frames 8192 --num-envs 16 \
+        --frames-per-batch 2048 --minibatch-size 64 --sb3 --profile   # the paper's Hopper PPO settings
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
+import os
 import time
+from collections import defaultdict
 
+import numpy as np
 import torch
 
-SB3_IDS = {"cartpole": "CartPole-v1", "hopper": "Hopper-v5"}
+SB3_IDS = {"cartpole": "CartPole-v1", "hopper": "Hopper-v5", "half_cheetah": "HalfCheetah-v5"}
+
+
+def make_task(args: argparse.Namespace):
+    from revolverl import tasks
+
+    kw = {}  # only when asked: non-MuJoCo task factories do not take these options
+    if args.physics_threads is not None:
+        kw["physics_threads"] = args.physics_threads
+    if args.no_batched_physics:
+        kw["batched_physics"] = False
+    return tasks.get(args.task, **kw)
 
 
 def config(args: argparse.Namespace):
@@ -38,12 +59,95 @@ def config(args: argparse.Namespace):
 
 
 def population_fps(args: argparse.Namespace) -> float:
-    from revolverl import tasks
     from revolverl.rl.population import train_population
 
     t0 = time.perf_counter()
-    res = train_population(tasks.get(args.task), ["original"] * args.k, config(args), list(range(args.k)))
+    res = train_population(make_task(args), ["original"] * args.k, config(args), list(range(args.k)))
     return sum(r.frames for r in res) / (time.perf_counter() - t0)
+
+
+def raw_physics_rate(task, seconds: float = 3.0) -> float:
+    """Env steps per second of bare ``mj_step(nstep=frame_skip)`` on one core, from states a policy sees.
+
+    Four envs of the task take uniform random actions; one that falls is reset (outside the timing).
+    """
+    import mujoco
+
+    envs = [task.make_gym_env() for _ in range(4)]
+    sims = [env.unwrapped for env in envs]
+    for i, env in enumerate(envs):
+        env.reset(seed=i)
+    rng, spent, steps = np.random.default_rng(0), 0.0, 0
+    while spent < seconds:
+        for env, sim in zip(envs, sims, strict=True):
+            sim.data.ctrl[:] = rng.uniform(sim.model.actuator_ctrlrange[:, 0], sim.model.actuator_ctrlrange[:, 1])
+            t0 = time.perf_counter()
+            mujoco.mj_step(sim.model, sim.data, nstep=sim.frame_skip)
+            spent += time.perf_counter() - t0
+            steps += 1
+            if not getattr(sim, "is_healthy", True) or steps % 4000 == 0:
+                env.reset()
+    for env in envs:
+        env.close()
+    return steps / spent
+
+
+class PhaseTimer:
+    """Wall-clock totals of the population's phases, by wrapping the methods that run them.
+
+    Exclusive times: env set-up (making the gymnasium envs); physics (the sub-envs' ``mj_step``,
+    threads included); env step (the rest of the batched env's ``_step``: gymnasium's ``env.step``
+    loop for ``TaskEnv``, the vectorised step for ``MujocoTaskEnv``, and the output TensorDict);
+    resets (gymnasium ``env.reset`` of finished sub-envs); episode bookkeeping (``PopulationEnv.step``
+    around those); policy (the rest of the rollout: normalisation, forward, sampling, recording);
+    update (``_Update``: the PPO epochs); other (rewards, returns, GAE, networks' set-up).
+    """
+
+    def __init__(self):
+        from revolverl.envs import mujoco_batch
+        from revolverl.envs.batched import TaskEnv
+        from revolverl.rl import population
+
+        self.total: dict[str, float] = defaultdict(float)
+        self._stack: list[str] = []
+        self._patched = []
+        self._wrap(mujoco_batch.MujocoTaskEnv, "_run_physics", "physics")
+        self._wrap(mujoco_batch.MujocoTaskEnv, "_step", "env step")
+        self._wrap(TaskEnv, "_step", "env step")
+        self._wrap(TaskEnv, "_reset", "resets")
+        self._wrap(population.PopulationEnv, "__init__", "env set-up")
+        self._wrap(population.PopulationEnv, "step", "episode bookkeeping")
+        self._wrap(population, "_rollout", "policy")
+        self._wrap(population._Update, "__call__", "update")
+
+    def _wrap(self, owner, name: str, phase: str) -> None:
+        fn = owner.__dict__[name]
+
+        @functools.wraps(fn)
+        def timed(*a, **kw):
+            # exclusive time: a nested phase's time is taken off its caller's
+            self._stack.append(phase)
+            t0 = time.perf_counter()
+            try:
+                return fn(*a, **kw)
+            finally:
+                dt = time.perf_counter() - t0
+                self._stack.pop()
+                self.total[phase] += dt
+                if self._stack:
+                    self.total[self._stack[-1]] -= dt
+
+        setattr(owner, name, timed)
+        self._patched.append((owner, name, fn))
+
+    def restore(self) -> None:
+        for owner, name, fn in self._patched:
+            setattr(owner, name, fn)
+
+    def report(self, wall: float, frames: int) -> None:
+        self.total["other"] = wall - sum(v for k, v in self.total.items() if k != "other")
+        for phase, t in sorted(self.total.items(), key=lambda kv: -kv[1]):
+            print(f"  {phase:20s} {t:7.2f} s  {100 * t / wall:5.1f}%  {1e6 * t / frames:7.1f} us/frame")
 
 
 def sequential_fps(args: argparse.Namespace, runs: int) -> float:
@@ -97,6 +201,9 @@ def main() -> None:
     ap.add_argument("--sequential-runs", type=int, default=4, help="single runs timed (fps is per run: K not needed)")
     ap.add_argument("--sb3", action="store_true", help="also time SB3 PPO, same hyperparameters")
     ap.add_argument("--device", default="cpu")
+    ap.add_argument("--physics-threads", type=int, default=None, help="MuJoCo physics threads (default: cores)")
+    ap.add_argument("--no-batched-physics", action="store_true", help="MuJoCo: gymnasium's env.step per sub-env")
+    ap.add_argument("--profile", action="store_true", help="time the population's phases (a second run)")
     args = ap.parse_args()
     torch.set_num_threads(1)
     print(f"{args.task}: K={args.k}, {args.frames} frames per learner, {args.num_envs} envs per learner, "
@@ -108,6 +215,26 @@ def main() -> None:
     print(f"RevolveRL ppo.train, sequential: {seq:9.0f} frames/s  ({args.sequential_runs} runs)")
     pop = population_fps(args)
     print(f"RevolveRL population (K={args.k}):   {pop:9.0f} frames/s")
+    task = make_task(args)
+    from revolverl.tasks.mujoco import MujocoTask
+
+    if isinstance(task, MujocoTask):
+        from revolverl.envs import mujoco_batch
+
+        raw, cores = raw_physics_rate(task), os.cpu_count() or 1
+        kind = "batched" if task.options.get("batched_physics", True) and mujoco_batch.supports(task) else "gymnasium"
+        print(f"raw mj_step rate: {raw:9.0f} env steps/s on one core, x {cores} cores = {raw * cores:.0f}; "
+              f"population at {pop / (raw * cores):.1%} of it ({kind} physics)")  # fmt: skip
+    if args.profile:
+        timer = PhaseTimer()
+        t0 = time.perf_counter()
+        try:
+            population_fps(args)
+        finally:
+            timer.restore()
+        wall = time.perf_counter() - t0
+        print(f"population phases (second run, {wall:.1f} s with the timers):")
+        timer.report(wall, args.k * args.frames)
     if args.sb3:
         print(f"ratio (population / SB3): {pop / peer:.2f}x")
     print(f"ratio (population / sequential): {pop / seq:.2f}x")

@@ -9,6 +9,7 @@ import torch
 from torchrl.envs import EnvBase, ParallelEnv, TransformedEnv
 from torchrl.envs.transforms import Compose
 
+from revolverl.envs import mujoco_batch
 from revolverl.envs.batched import TaskEnv
 from revolverl.envs.native import NativeTaskEnv
 from revolverl.envs.transforms import EpisodeFitness, EpisodeStat, EvolvedReward, RewardSpec
@@ -46,10 +47,21 @@ def parse_reward(spec: str | RewardSpec | RewardProgram, task: Task) -> RewardSp
     raise ValueError(f"unknown reward spec {spec!r}; accepted: {REWARD_SPEC_HELP}")
 
 
+def env_class(task: Task) -> type[EnvBase]:
+    """The batched env class of ``task``: its native simulator (option ``native``), batched MuJoCo
+    physics (:class:`~revolverl.envs.mujoco_batch.MujocoTaskEnv`, where it supports the task and
+    option ``batched_physics`` is on), else gymnasium envs stepped one by one (:class:`TaskEnv`).
+    All three give the same values for the same states and actions."""
+    if task.options.get("native", False):
+        return NativeTaskEnv
+    if task.options.get("batched_physics", True) and mujoco_batch.supports(task):
+        return mujoco_batch.MujocoTaskEnv
+    return TaskEnv
+
+
 def _base_env(task: Task, num_envs: int, seed: int, device: str, features: list[str] | None) -> EnvBase:
     # the task's ``native`` option (on by default for taxi, blackjack, cartpole) picks the tensor simulator
-    cls = NativeTaskEnv if task.options.get("native", False) else TaskEnv
-    return cls(task, num_envs=num_envs, seed=seed, device=device, features=features)
+    return env_class(task)(task, num_envs=num_envs, seed=seed, device=device, features=features)
 
 
 def make_env(

@@ -133,7 +133,33 @@ class MujocoTask(Task):
 _FORWARD = Metric("sum", 1.0, "distance travelled forward: final x minus initial x of the body")
 
 
+def physics_options(name: str, kw: dict) -> None:
+    """Move the batched-physics switches out of a factory's ``kw`` into the task's ``options``.
+
+    ``batched_physics`` (bool, default true): step the sub-envs with
+    :class:`revolverl.envs.mujoco_batch.MujocoTaskEnv` where it supports the task; ``physics_threads``
+    (int >= 0, default 0: the usable cores, at most 8): its thread count. Absent keys stay absent.
+
+    Raises:
+        ValueError: a value of the wrong type.
+    """
+    opts = {}
+    if "batched_physics" in kw:
+        value = kw.pop("batched_physics")
+        if not isinstance(value, bool):
+            raise ValueError(f"env {name!r}: options.batched_physics={value!r}; accepted: true, false")
+        opts["batched_physics"] = value
+    if "physics_threads" in kw:
+        value = kw.pop("physics_threads")
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ValueError(f"env {name!r}: options.physics_threads={value!r}; accepted: an int >= 0 (0: auto)")
+        opts["physics_threads"] = value
+    if opts:
+        kw["options"] = {**kw.get("options", {}), **opts}
+
+
 def _forward(name, env_id, excluded, info_map, healthy, penalty_keys, blocks=(), **options):
+    physics_options(name, options)
     return MujocoTask(
         name=name,
         env_id=env_id,
@@ -199,6 +225,7 @@ def humanoid_standup(derived_blocks: bool = False, **kw) -> Task:
         "ctrl_cost": ("reward_quadctrl", -1.0),
         "impact_cost": ("reward_impact", -1.0),
     }
+    physics_options("humanoid_standup", kw)
     return MujocoTask(
         name="humanoid_standup",
         env_id="HumanoidStandup-v5",
@@ -241,6 +268,7 @@ class PendulumTask(MujocoTask):
 
 @register("inverted_pendulum")
 def inverted_pendulum(**kw) -> Task:
+    physics_options("inverted_pendulum", kw)
     return PendulumTask(
         name="inverted_pendulum",
         env_id="InvertedPendulum-v5",
@@ -260,6 +288,7 @@ def inverted_double_pendulum(**kw) -> Task:
         "distance_penalty": ("distance_penalty", 1.0),
         "velocity_penalty": ("velocity_penalty", 1.0),
     }
+    physics_options("inverted_double_pendulum", kw)
     return PendulumTask(
         name="inverted_double_pendulum",
         env_id="InvertedDoublePendulum-v5",

@@ -1,0 +1,139 @@
+"""MujocoTaskEnv: differential tests against TaskEnv (gymnasium's own step), thread counts, support, selection."""
+
+import dataclasses
+import threading
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+
+from revolverl import tasks
+from revolverl.envs.batched import TaskEnv
+from revolverl.envs.mujoco_batch import MujocoTaskEnv, supports
+from revolverl.rl.population import PopulationEnv
+from revolverl.tasks.mujoco import MujocoTask
+
+
+def _assert_same(got: TensorDict, want: TensorDict, where: str) -> None:
+    """Every entry (features included) of the same dtype and shape, and equal bit for bit."""
+    assert sorted(map(str, got.keys(True, True))) == sorted(map(str, want.keys(True, True))), where
+    for key in want.keys(True, True):
+        a, b = got.get(key), want.get(key)
+        assert a.dtype == b.dtype and a.shape == b.shape, (where, key, a.dtype, b.dtype)
+        torch.testing.assert_close(a, b, rtol=0, atol=0, msg=lambda m, w=where, k=key: f"{w} {k}: {m}")
+
+
+def _differential(task, num_envs: int, steps: int, threads=(1, 2), seed: int = 5) -> dict[str, int]:
+    """Step TaskEnv and MujocoTaskEnv (one per thread count) with the same random actions, resetting finished
+    sub-envs through a ``_reset`` mask as PopulationEnv does; every output must match. Returns the end counts."""
+    ref = TaskEnv(task, num_envs=num_envs, seed=seed)
+    envs = [MujocoTaskEnv(task, num_envs=num_envs, seed=seed, threads=t) for t in threads]
+    rng = np.random.default_rng(seed)
+    low, high = ref.action_spec.space.low.numpy(), ref.action_spec.space.high.numpy()
+    counts = {"terminated": 0, "truncated": 0}
+    try:
+        want = ref._reset(None)
+        for env in envs:
+            _assert_same(env._reset(None), want, "reset")
+        for t in range(steps):
+            action = torch.as_tensor(rng.uniform(low, high), dtype=torch.float32)
+            want = ref._step(TensorDict({"action": action}, batch_size=[num_envs]))
+            for env in envs:
+                _assert_same(env._step(TensorDict({"action": action}, batch_size=[num_envs])), want, f"step {t}")
+            done = want.get("done")
+            if done.any():
+                counts["terminated"] += int(want.get("terminated").sum())
+                counts["truncated"] += int(want.get("truncated").sum())
+                mask = TensorDict({"_reset": done}, batch_size=[num_envs])
+                want = ref._reset(mask)
+                for env in envs:
+                    _assert_same(env._reset(mask.clone()), want, f"reset after step {t}")
+    finally:
+        for env in (ref, *envs):
+            env.close()
+    return counts
+
+
+def test_hopper_matches_gymnasium_step_for_step_with_terminations_and_truncations():
+    # a 40-step limit: random actions make the hopper fall (terminated) and time out (truncated)
+    task = dataclasses.replace(tasks.get("hopper"), max_episode_steps=40)
+    counts = _differential(task, num_envs=7, steps=250, threads=(1, 2, 3))
+    assert counts["terminated"] >= 5 and counts["truncated"] >= 5, counts
+
+
+def test_hopper_non_default_env_kwargs_are_read_off_the_env():
+    kwargs = {
+        "forward_reward_weight": 2.0,
+        "ctrl_cost_weight": 0.1,
+        "healthy_reward": 0.5,
+        "healthy_z_range": (0.9, 2.0),
+        "healthy_angle_range": (-0.3, 0.3),
+        "healthy_state_range": (-50.0, 50.0),
+        "frame_skip": 3,
+        "reset_noise_scale": 0.05,
+    }
+    task = dataclasses.replace(tasks.get("hopper", env_kwargs=kwargs), max_episode_steps=60)
+    assert supports(task)
+    counts = _differential(task, num_envs=4, steps=120)
+    assert counts["terminated"] >= 3, counts
+
+
+def test_walker2d_and_half_cheetah_match_gymnasium():
+    walker = MujocoTask(
+        name="walker2d",
+        env_id="Walker2d-v5",
+        max_episode_steps=50,
+        metric=tasks.get("hopper").metric,
+        info_map={"x_velocity": ("x_velocity", 1.0), "healthy_reward": ("reward_survive", 1.0)},
+        healthy=True,
+        penalty_keys=("reward_ctrl",),
+    )
+    assert supports(walker)
+    assert sum(_differential(walker, num_envs=4, steps=100).values()) >= 4
+    cheetah = dataclasses.replace(tasks.get("half_cheetah"), max_episode_steps=30)
+    assert _differential(cheetah, num_envs=3, steps=70)["truncated"] == 6
+
+
+def test_supports_refuses_other_tasks_and_kwargs():
+    assert supports(tasks.get("hopper")) and supports(tasks.get("half_cheetah"))
+    assert not supports(tasks.get("cartpole"))
+    assert not supports(tasks.get("cartpole", native=False))
+    assert not supports(tasks.get("ant"))  # contact costs: not reproduced
+    assert not supports(tasks.get("inverted_pendulum"))  # a MujocoTask subclass
+    assert not supports(tasks.get("hopper", env_kwargs={"xml_file": "hopper.xml"}))
+    assert not supports(tasks.get("hopper", env_kwargs={"render_mode": "rgb_array"}))
+    assert not supports(tasks.get("half_cheetah", env_kwargs={"healthy_reward": 1.0}))
+    with pytest.raises(ValueError, match="MujocoTaskEnv supports"):
+        MujocoTaskEnv(tasks.get("cartpole"), num_envs=2)
+
+
+def test_step_before_reset_and_bad_threads_raise():
+    env = MujocoTaskEnv(tasks.get("hopper"), num_envs=2, threads=1)
+    with pytest.raises(gym.error.ResetNeeded):
+        env._step(TensorDict({"action": torch.zeros(2, 3)}, batch_size=[2]))
+    env.close()
+    with pytest.raises(ValueError, match="threads=0"):
+        MujocoTaskEnv(tasks.get("hopper"), num_envs=2, threads=0)
+
+
+def test_population_env_selection_option_and_pool_shutdown():
+    def workers() -> int:
+        return sum(t.name.startswith("mj_step") for t in threading.enumerate())
+
+    before = workers()
+    env = PopulationEnv(tasks.get("hopper", physics_threads=2), 4, 0, "cpu", [])
+    assert type(env.base) is MujocoTaskEnv and env.base.threads == 2
+    env.reset()
+    env.step(torch.zeros(4, 3))
+    assert workers() == before + 1  # the calling thread is the second one
+    env.close()
+    assert workers() == before
+    off = PopulationEnv(tasks.get("hopper", batched_physics=False), 2, 0, "cpu", [])
+    assert type(off.base) is TaskEnv
+    off.close()
+    assert type(PopulationEnv(tasks.get("ant"), 1, 0, "cpu", []).base) is TaskEnv
+    for bad in ({"batched_physics": "no"}, {"physics_threads": -1}):
+        with pytest.raises(ValueError, match="options"):
+            tasks.get("hopper", **bad)
