@@ -5,8 +5,9 @@ The peer is a plain loop stepping gymnasium Taxi-v4 envs (with the task's
 Ours steps 4,096 Taxi envs as one batch, measured two ways:
 
 * the TorchRL env path: ``NativeTaskEnv.step_and_maybe_reset`` with random
-  actions, as a collector drives it: the output TensorDict, the 500-wide
-  one-hot observation and TorchRL's partial-reset merge included;
+  actions, as a collector drives it: the output TensorDict, the observation
+  (the state index, which the policy reads as its one-hot) and TorchRL's
+  partial-reset merge included;
 * the raw simulator: ``TaxiSim.step`` plus the time limit and the resets of
   the envs that ended, no observation and no TensorDict.
 
@@ -94,7 +95,7 @@ def main() -> None:
           f" ({n / best['env'] * 1e3:.2f} ms per batched step)")  # fmt: skip
     print(f"native, raw TaxiSim step + resets, batch {n}:    {best['sim']:>12,.0f} steps/s"
           f" ({n / best['sim'] * 1e3:.3f} ms per batched step)")  # fmt: skip
-    print(f"speed-up, TorchRL env path (one-hot obs, TensorDict, reset merge): {best['env'] / best['peer']:.1f}x")
+    print(f"speed-up, TorchRL env path (index obs, TensorDict, reset merge): {best['env'] / best['peer']:.1f}x")
     print(f"speed-up, raw simulator (transitions, time limit, resets):        {best['sim'] / best['peer']:.1f}x")
 
 

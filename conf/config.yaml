@@ -7,11 +7,12 @@ defaults:
   - fitness: default
   - evaluator: processes
   - logger: wandb
-  - optional experiment: null
   - _self_
+  - optional experiment: null   # last: an experiment overrides the keys below too
 
 seed: 0
 resume: null       # a run directory to continue
+compare_original: false  # after the search, train the original reward with the same settings, for reference
 
 hydra:
   run:

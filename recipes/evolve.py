@@ -7,7 +7,10 @@
 
 Writes to the run directory: ``evaluations.jsonl`` (every training result, as
 it finishes), ``checkpoint.json`` (after every generation), ``logbook.csv``,
-``best_reward.json``, ``hall_of_fame.json`` and ``summary.md``.
+``best_reward.json``, ``hall_of_fame.json`` and ``summary.md``. With
+``compare_original=true`` (set by ``experiment=quick``) the task's original reward
+then trains with the same settings and seeds, and ``summary.md`` and
+``original_reward.json`` put its fitness beside the best program's.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from revolverl.evaluate import EvalSpec, Evaluator, Fidelity
-from revolverl.fitness import combine
+from revolverl.fitness import combine, run_seed
 from revolverl.gp.evolution import Evolution, EvolutionConfig
 from revolverl.gp.operators import GPConfig
 from revolverl.gp.program import RewardProgram, atomic_write_text
@@ -46,7 +49,31 @@ def make_gp(cfg: DictConfig) -> tuple[EvolutionConfig, Fidelity]:
     return EvolutionConfig(**gp, shape=GPConfig(**shape)), fidelity
 
 
-def write_outputs(out: Path, evo: Evolution, task_name: str, results: dict) -> None:
+def original_reference(task, algo, spec: EvalSpec) -> dict:
+    """The original reward trained with the search's settings and seeds: its mean fitness components."""
+    runs = [run_seed(task, "original", algo, seed, mode=spec.mode)[0] for seed in spec.seeds]
+    out = {k: sum(getattr(r, k) for r in runs) / len(runs) for k in ("F_total", "F_train", "F_post")}
+    post = [m for r in runs for m in r.post_fitness]
+    return out | {"post_episodes": len(post), "post_episodes_scoring": sum(m > 0 for m in post)}
+
+
+def reference_lines(best: RewardProgram, result, reference: dict) -> list[str]:
+    """``summary.md``'s comparison of the best program with the original reward (means over seeds)."""
+
+    def mean(key: str) -> float:
+        return sum(s[key] for s in result.seeds) / len(result.seeds)
+
+    rows = [("best evolved", mean("F_total"), mean("F_train"), mean("F_post"), f"`{best.to_infix()}`")]
+    rows.append(("original reward", reference["F_total"], reference["F_train"], reference["F_post"], "the task's own"))
+    lines = ["", "## Against the original reward (same PPO settings and seeds)", ""]
+    lines += ["| reward | F_total | F_train | F_post | |", "| --- | --- | --- | --- | --- |"]
+    lines += [f"| {name} | {a:.4g} | {b:.4g} | {c:.4g} | {d} |" for name, a, b, c, d in rows]
+    n, k = reference["post_episodes"], reference["post_episodes_scoring"]
+    lines += ["", f"The original reward's policy scored M > 0 in {k} of {n} evaluation episodes."]
+    return lines
+
+
+def write_outputs(out: Path, evo: Evolution, task_name: str, results: dict, reference: dict | None = None) -> None:
     rows = [asdict(s) for s in evo.logbook]
     write_csv(out / "logbook.csv", list(rows[0]), [list(r.values()) for r in rows])
     best, fitness = evo.best()
@@ -59,6 +86,8 @@ def write_outputs(out: Path, evo: Evolution, task_name: str, results: dict) -> N
     lines += ["| rank | fitness | reward (infix) | simplified |", "| --- | --- | --- | --- |"]
     for i, (p, f) in enumerate(programs):
         lines.append(f"| {i + 1} | {f:.4g} | `{p.to_infix()}` | `{p.simplified().to_infix()}` |")
+    if reference is not None and best.key in results and results[best.key].seeds:
+        lines += reference_lines(best, results[best.key], reference)
     atomic_write_text(out / "summary.md", "\n".join(lines) + "\n")
 
 
@@ -134,11 +163,21 @@ def evolve_main(cfg: DictConfig) -> None:
         bar.close()
     finally:
         evaluator.close()
-    write_outputs(out, evo, task.name, evaluator.cache)
+    reference = None
+    if cfg.compare_original:
+        reference = original_reference(task, algo, spec)
+        write_json(out / "original_reward.json", reference)
+    write_outputs(out, evo, task.name, evaluator.cache, reference)
     best, fitness = evo.best()
     tracker.summary({"best_fitness": fitness, "best_reward": best.to_infix(), "generations": evo.gen})
     tracker.finish()
     print(f"best reward for {task.name}: {best.to_infix()}  (fitness {fitness:.4g}) -> {out}")
+    if reference is not None:
+        res = evaluator.cache.get(best.key)
+        post = sum(s["F_post"] for s in res.seeds) / len(res.seeds) if res is not None and res.seeds else float("nan")
+        print(f"F_post (end-goal metric after training): best evolved {post:.4g}, original reward "
+              f"{reference['F_post']:.4g} (M > 0 in {reference['post_episodes_scoring']} of "
+              f"{reference['post_episodes']} evaluation episodes)")  # fmt: skip
 
 
 @hydra.main(version_base=None, config_path="../conf", config_name="config")

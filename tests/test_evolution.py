@@ -1,6 +1,7 @@
 """The GP loop, the evaluator (cache, journal, backends) and the evolve recipe."""
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -192,6 +193,11 @@ def test_evolve_recipe_outputs_and_sigkill_resume(tmp_path):
         assert (full / name).is_file(), name
     best = RewardProgram.load(full / "best_reward.json")
     assert best.metadata["task"] == "mock" and "fitness" in best.metadata
+    # experiment=quick compares with the original reward, trained with the same settings
+    reference = json.loads((full / "original_reward.json").read_text())
+    assert reference["post_episodes"] == 10 and math.isfinite(reference["F_total"])
+    assert "| original reward |" in (full / "summary.md").read_text()
+    assert "original reward" in proc.stdout.splitlines()[-1]
     assert len(_journal_keys(full)) == len(set(_journal_keys(full)))
     # kill the same run once its first generation is checkpointed, then resume it
     killed = tmp_path / "killed"

@@ -12,9 +12,10 @@ from revolverl.envs import make_env
 from revolverl.fitness import score_seed
 from revolverl.rl import PPOConfig, PPOLearner, train
 from revolverl.rl.loss import FusedPPOLoss
-from revolverl.rl.networks import ActorCritic
+from revolverl.rl.networks import ActorCritic, make_actor_critic
 from revolverl.rl.population import BatchedActorCritic, PopulationEnv, _Update, init_learners, train_population
 
+CPU = torch.device("cpu")
 TINY = PPOConfig(frames=2048, frames_per_batch=512, num_envs=4, minibatch_size=128, epochs=2, eval_episodes=4)
 # the statistical comparison's budget (cartpole learns visibly in it)
 SMALL = PPOConfig(frames=24_576, frames_per_batch=1024, num_envs=8, minibatch_size=256, epochs=10, lr=1e-3,
@@ -72,7 +73,13 @@ def test_initial_weights_are_single_runs_and_independent_of_others():
     assert all(torch.equal(a, b) for a, b in zip(acs[1].parameters(), other.parameters(), strict=True))
 
 
-@pytest.mark.parametrize("name, entropy", [("cartpole", 0.01), ("mock", 0.0)])
+def _observations(task, *shape: int) -> torch.Tensor:
+    if task.obs_categories:  # state indices, a few states often (skewed statistics)
+        return torch.randint(0, task.obs_categories, (*shape, 1)) % torch.randint(5, task.obs_categories, (1,))
+    return torch.randn(*shape, task.obs_dim) * 2 + 1
+
+
+@pytest.mark.parametrize("name, entropy", [("cartpole", 0.01), ("mock", 0.0), ("taxi", 0.01)])
 def test_batched_loss_and_step_equal_single_learners(name, entropy):
     """Learner k's loss and clipped update equal FusedPPOLoss + clip_grad_norm_ + Adam on its own module."""
     task = tasks.get(name)
@@ -80,11 +87,11 @@ def test_batched_loss_and_step_equal_single_learners(name, entropy):
     cfg = PPOConfig(entropy_coeff=entropy, max_grad_norm=0.05, minibatch_size=32)  # small: clipping is active
     acs = init_learners(task, env.action_spec, cfg, [0, 1, 2])
     for ac in acs:
-        ac.norm.update(torch.randn(50, task.obs_dim) * 2 + 1)
+        ac.norm.update(_observations(task, 50))
     net = BatchedActorCritic(acs, torch.device("cpu"))
     n = 32
     with torch.no_grad():
-        obs = torch.randn(3, n, task.obs_dim)
+        obs = _observations(task, 3, n)
         z = net.norm(obs)
         action = net.dist(z).sample()
         logp = net.dist(z).log_prob(action) + 0.1 * torch.randn(3, n)  # ratios != 1
@@ -107,6 +114,34 @@ def test_batched_loss_and_step_equal_single_learners(name, entropy):
         after = net.write_into(k, init_learners(task, env.action_spec, cfg, [0])[0])
         for a, b in zip(after.parameters(), ac.parameters(), strict=True):
             torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-6)
+
+
+def test_index_observations_train_as_their_one_hot():
+    """Taxi's index observation: the batched networks and their statistics equal those on the one-hot."""
+    task, n = tasks.get("taxi"), 500
+    spec = make_env(task, num_envs=4).action_spec
+    cfg = PPOConfig()
+    index = init_learners(task, spec, cfg, [0, 1])
+    dense = []
+    for s in (0, 1):  # as init_learners, with a dense observation
+        torch.manual_seed(s)
+        dense.append(make_actor_critic(n, spec, 6))
+    net_i, net_d = BatchedActorCritic(index, CPU), BatchedActorCritic(dense, CPU)
+    obs = _observations(task, 2, 300)
+    one_hot = torch.nn.functional.one_hot(obs[..., 0], n).float()
+    net_i.update_norm(obs)
+    net_d.update_norm(one_hot)
+    torch.testing.assert_close(net_i.var, net_d.var)
+    z_i, z_d = net_i.norm(obs), net_d.norm(one_hot)
+    torch.testing.assert_close(net_i.dist(z_i).logits, net_d.dist(z_d).logits)
+    torch.testing.assert_close(net_i.values(z_i), net_d.values(z_d))
+    # one update step from the same state: the same weights after it
+    action, logp = net_d.dist(z_d).sample().detach(), torch.zeros(2, 300)
+    adv, target = torch.randn(2, 300), torch.randn(2, 300)
+    for net, z in ((net_i, z_i), (net_d, z_d)):
+        _Update(net, cfg).step(z, action, logp, adv, target)
+    for a, b in zip(net_i.parameters(), net_d.parameters(), strict=True):
+        torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-6)
 
 
 def test_zero_reward_learner_does_not_learn():

@@ -27,8 +27,11 @@ KEYS = ("observation", "action", "action_log_prob", "advantage", "value_target")
 def test_fused_loss_equals_clip_ppo_loss(name, entropy):
     task = tasks.get(name)
     env = make_env(task, "original", num_envs=4, seed=0)
-    ac = make_actor_critic(task.obs_dim, env.action_spec, task.discrete_actions)
-    ac.norm.update(torch.randn(100, task.obs_dim) * 3 + 1)
+    ac = make_actor_critic(task.obs_dim, env.action_spec, task.discrete_actions, obs_categories=task.obs_categories)
+    if task.obs_categories:
+        ac.norm.update(torch.randint(0, 50, (100, 1)))
+    else:
+        ac.norm.update(torch.randn(100, task.obs_dim) * 3 + 1)
     with torch.no_grad():
         td = env.rollout(32, ac.collector_policy(), break_when_any_done=False)
         GAE(gamma=0.99, lmbda=0.95, value_network=ac.critic)(td)
@@ -63,6 +66,34 @@ def test_running_norm_matches_numpy():
     np.testing.assert_allclose(norm.mean.numpy(), allx.mean(0), rtol=1e-5)
     np.testing.assert_allclose(norm.var.numpy(), allx.var(0), rtol=1e-4)
     assert norm(torch.full((1, 3), 1e6)).max() == 10.0  # clipped
+
+
+def test_index_observation_networks_are_those_of_its_one_hot():
+    """OneHotNorm + OneHotLinear on state indices = RunningNorm + Linear on their one-hot vectors."""
+    n, spec = 40, make_env(tasks.get("taxi"), num_envs=2).action_spec
+    torch.manual_seed(1)
+    dense = make_actor_critic(n, spec, 6)
+    torch.manual_seed(1)
+    index = make_actor_critic(n, spec, 6, obs_categories=n)
+    for a, b in zip(dense.state_dict().values(), index.state_dict().values(), strict=True):  # same init and keys
+        assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    obs = torch.cat([torch.randint(0, n, (200, 1)), torch.full((300, 1), 3)])  # state 3 common: clipping on
+    one_hot = torch.nn.functional.one_hot(obs[:, 0], n).float()
+    dense.norm.update(one_hot)
+    index.norm.update(obs)
+    torch.testing.assert_close(index.norm.mean, dense.norm.mean)
+    torch.testing.assert_close(index.norm.var, dense.norm.var)
+    q = torch.arange(n).unsqueeze(1)
+    q_dense = torch.nn.functional.one_hot(q[:, 0], n).float()
+    assert dense.norm(q_dense).min() < -1 and dense.norm(q_dense).max() == 10.0  # both clips reached
+    torch.testing.assert_close(index.dist(q).logits, dense.dist(q_dense).logits)
+    v_i, v_d = index.critic(TensorDict(observation=q)), dense.critic(TensorDict(observation=q_dense))
+    torch.testing.assert_close(v_i["state_value"], v_d["state_value"])
+    g_i = torch.autograd.grad(v_i["state_value"].sum(), index.value_body[0].weight)[0]
+    g_d = torch.autograd.grad(v_d["state_value"].sum(), dense.value_body[0].weight)[0]
+    torch.testing.assert_close(g_i, g_d)
+    with pytest.raises(ValueError, match="obs_categories=7 must equal obs_dim=40"):
+        make_actor_critic(n, spec, 6, obs_categories=7)
 
 
 def test_collector_policy_is_the_actor():

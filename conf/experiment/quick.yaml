@@ -9,3 +9,4 @@ gp:
   generations: 4
 fitness:
   seeds: 1
+compare_original: true   # evolve: the original reward's fitness beside the best program's (summary.md)

@@ -61,7 +61,7 @@ from torchrl.data import Bounded
 from torchrl.objectives.value import GAE
 
 from revolverl.baselines.base import BaselineResult
-from revolverl.rl.networks import ActorCritic, RunningNorm, make_actor_critic
+from revolverl.rl.networks import ActorCritic, RunningNorm, dense_observation, make_actor_critic
 from revolverl.rl.ppo import PPOConfig, PPOLearner, PPOUpdate
 from revolverl.tasks.base import Task
 
@@ -156,7 +156,7 @@ class RewardAgent:
     """
 
     def __init__(self, task: Task, act_dim: int, cfg: Config, ppo: PPOConfig):
-        self.discrete = task.discrete_actions
+        self.discrete, self.categories = task.discrete_actions, task.obs_categories
         self.obs_dim = task.obs_dim + (self.discrete or act_dim)
         self.beta, self.ppo = cfg.beta, ppo
         s = cfg.shaping_scale
@@ -167,6 +167,7 @@ class RewardAgent:
 
     def inputs(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """The RA's observation ``[..., obs_dim + act]``: the PA's observation and action (one-hot if discrete)."""
+        obs = dense_observation(obs, self.categories)
         if self.discrete:
             action = torch.nn.functional.one_hot(action.long(), self.discrete).to(obs.dtype)
         return torch.cat([obs, action.to(obs.dtype)], dim=-1)

@@ -66,7 +66,7 @@ from torchrl.data import Categorical
 from torchrl.objectives.value import GAE
 
 from revolverl.baselines.base import BaselineResult
-from revolverl.rl.networks import RunningNorm, make_actor_critic
+from revolverl.rl.networks import RunningNorm, dense_observation, make_actor_critic
 from revolverl.rl.ppo import PPOConfig, PPOLearner, PPOUpdate
 from revolverl.tasks.base import Task
 
@@ -155,7 +155,8 @@ class Shaper:
     """ROSA's Shaper: switch and shaping-action policies, the potential, the RND bonus, and their PPO.
 
     Args:
-        obs_dim: size of the observation it reads (the Controller's).
+        obs_dim: size of the observation it reads (the Controller's; of its one-hot, for an index).
+        obs_categories: the task's ``obs_categories`` (an index observation when > 0).
         algo: the Controller's PPO settings (its gamma shapes ``F``; networks and PPO defaults).
         cfg: ROSA's settings.
 
@@ -164,10 +165,10 @@ class Shaper:
             ``shaping``, ``bonus``, each ``[envs, T]``), for inspection.
     """
 
-    def __init__(self, obs_dim: int, algo: PPOConfig, cfg: Config):
+    def __init__(self, obs_dim: int, algo: PPOConfig, cfg: Config, obs_categories: int = 0):
         self.cfg, self.gamma, m = cfg, algo.gamma, cfg.num_shaping_actions
-        self.ppo = cfg.ppo(algo)
-        nets = (algo.hidden, algo.activation, algo.normalize_obs)
+        self.ppo, self.categories = cfg.ppo(algo), obs_categories
+        nets = (algo.hidden, algo.activation, algo.normalize_obs, obs_categories)
         self.switch = make_actor_critic(obs_dim, Categorical(2), 2, *nets)
         self.choose = make_actor_critic(obs_dim, Categorical(m), m, *nets)
         self.switch_update = PPOUpdate(self.switch, self.ppo)
@@ -189,6 +190,7 @@ class Shaper:
     @torch.no_grad()
     def potential(self, obs: torch.Tensor, g: torch.Tensor, theta: torch.Tensor) -> torch.Tensor:
         """``Phi = g * phi(s, theta)``, ``phi = potential_scale * tanh(f(s, onehot(theta)))`` with f fixed."""
+        obs = dense_observation(obs, self.categories)
         onehot = nn.functional.one_hot(theta, self.cfg.num_shaping_actions).to(obs.dtype)
         phi = self.cfg.potential_scale * torch.tanh(self.phi_net(torch.cat([obs, onehot], -1)).squeeze(-1))
         return g.to(phi.dtype) * phi
@@ -247,6 +249,7 @@ class Shaper:
 
     def _bonus(self, obs: torch.Tensor) -> torch.Tensor:
         """RND's prediction error at ``obs`` over its running std; then one predictor epoch on ``obs``."""
+        obs = dense_observation(obs, self.categories)
         self.rnd_norm.update(obs)
         x = self.rnd_norm(obs).reshape(-1, obs.shape[-1])
         with torch.no_grad():
@@ -330,7 +333,7 @@ def train(task: Task, algo: PPOConfig, seed: int, cfg: Config) -> BaselineResult
         and the Shaper's statistics in ``info``.
     """
     learner = PPOLearner(task, "original", algo, seed)
-    shaper = Shaper(task.obs_dim, algo, cfg)
+    shaper = Shaper(task.obs_dim, algo, cfg, task.obs_categories)
     learner.reward_hook = lambda batch: shaper(batch, learner.iteration / learner.iterations)
     try:
         trained = learner.run()

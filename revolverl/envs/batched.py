@@ -48,8 +48,12 @@ def output_specs(
     task: Task, batch: tuple[int, ...], feature_names: list[str]
 ) -> tuple[Composite, Unbounded, Composite]:
     """Observation, reward and done specs every batched task env shares (the action spec is the env's)."""
+    if task.obs_categories:  # a state index, read as its one-hot by the networks
+        obs = Categorical(task.obs_categories, (*batch, 1), dtype=torch.int64)
+    else:
+        obs = Unbounded((*batch, task.obs_dim), dtype=torch.float32)
     observation = Composite(
-        observation=Unbounded((*batch, task.obs_dim), dtype=torch.float32),
+        observation=obs,
         features=feature_spec(task, batch, feature_names),
         metric_term=Unbounded((*batch, 1), dtype=torch.float64),
         reward_penalty=Unbounded((*batch, 1), dtype=torch.float32),

@@ -26,6 +26,7 @@ from torchrl.objectives import DQNLoss, HardUpdate
 
 from revolverl.envs.make import make_env
 from revolverl.envs.transforms import RewardSpec
+from revolverl.rl.networks import DenseObservation
 from revolverl.rl.ppo import TrainResult, seed_run
 from revolverl.tasks.base import Task
 
@@ -133,6 +134,8 @@ def train(
         num_cells=list(cfg.hidden),
         activation_class=ACTIVATIONS[cfg.activation],
     )
+    if task.obs_categories:  # an index observation: the Q-network reads its one-hot
+        net = nn.Sequential(DenseObservation(task.obs_categories), net)
     actor = QValueActor(net, in_keys=["observation"], spec=env.action_spec_unbatched)
     iterations = math.ceil(cfg.frames / cfg.frames_per_batch)
     total = iterations * cfg.frames_per_batch

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import torch
 from tensordict import TensorDictBase
@@ -30,8 +31,9 @@ class RunningNorm(nn.Module):
     def update(self, x: torch.Tensor) -> None:
         """Merge the statistics of a batch ``[..., dim]`` (parallel variance formula)."""
         x = x.reshape(-1, x.shape[-1]).to(self.mean.dtype)
-        n = x.shape[0]
-        b_mean, b_var = x.mean(0), x.var(0, unbiased=False)
+        self._merge(x.mean(0), x.var(0, unbiased=False), x.shape[0])
+
+    def _merge(self, b_mean: torch.Tensor, b_var: torch.Tensor, n: int) -> None:
         delta = b_mean - self.mean
         total = self.count + n
         self.mean += delta * n / total
@@ -42,8 +44,108 @@ class RunningNorm(nn.Module):
         return ((x - self.mean) / torch.sqrt(self.var + self.eps)).clamp(-self.clip, self.clip)
 
 
-def _mlp(in_dim: int, out_dim: int, hidden: tuple[int, ...], activation: type[nn.Module], gain: float) -> nn.Module:
+class OneHot(NamedTuple):
+    """A batch of (normalised) one-hot vectors of ``n`` states, kept sparse.
+
+    The dense vector of a sample is ``off`` everywhere but at its state ``index``, where it
+    is ``off[index] + gain``. :class:`OneHotLinear` applies a layer to it at the cost of a
+    row lookup instead of an ``n``-wide product.
+
+    Attributes:
+        index: int64 ``[...]`` state indices.
+        off: ``[n]`` value of every state's component when it is not the sample's (None: 0).
+        gain: ``[...]`` the jump at the sample's own state (None: 1).
+    """
+
+    index: torch.Tensor
+    off: torch.Tensor | None = None
+    gain: torch.Tensor | None = None
+
+    def rows(self, idx: torch.Tensor) -> OneHot:
+        """The samples ``idx`` (of the leading dim), as ``tensor[idx]`` selects a dense batch's."""
+        return OneHot(self.index[idx], self.off, None if self.gain is None else self.gain[idx])
+
+
+def take_rows(x: torch.Tensor | OneHot, idx: torch.Tensor) -> torch.Tensor | OneHot:
+    """``x[idx]`` for a tensor or a :class:`OneHot`."""
+    return x.rows(idx) if isinstance(x, OneHot) else x[idx]
+
+
+class OneHotNorm(RunningNorm):
+    """:class:`RunningNorm` of one-hot observations, read as state indices ``[..., 1]``.
+
+    Same statistics, updates and output as a ``RunningNorm(n)`` on the one-hot vectors (a
+    0/1 component's mean is its frequency ``m``, its variance ``m (1 - m)``), returned as a
+    sparse :class:`OneHot` rather than an ``[..., n]`` tensor.
+    """
+
+    def __init__(self, n: int, clip: float = 10.0, eps: float = 1e-8):
+        super().__init__(n, clip, eps)
+        self.n = n
+
+    @torch.no_grad()
+    def update(self, x: torch.Tensor) -> None:
+        """Merge the statistics of a batch of indices ``[..., 1]``."""
+        counts = torch.bincount(x.reshape(-1), minlength=self.n).to(self.mean.dtype)
+        b_mean = counts / x.numel()
+        self._merge(b_mean, b_mean * (1 - b_mean), x.numel())
+
+    def forward(self, x: torch.Tensor) -> OneHot:
+        inv = torch.rsqrt(self.var + self.eps)
+        off = (-self.mean * inv).clamp(-self.clip, self.clip)
+        on = ((1 - self.mean) * inv).clamp(-self.clip, self.clip)
+        index = x[..., 0]
+        return OneHot(index, off, (on - off)[index])
+
+
+class OneHotLinear(nn.Linear):
+    """``nn.Linear`` over ``in_features`` states that also takes them as indices or :class:`OneHot`.
+
+    Weights, initialisation and state dict are those of the dense layer, and the output is
+    the dense layer's on the one-hot vector; an index costs a row lookup, not an
+    ``in_features``-wide product. Float input is read as dense vectors.
+    """
+
+    def forward(self, x: torch.Tensor | OneHot) -> torch.Tensor:
+        if isinstance(x, torch.Tensor):
+            if x.is_floating_point():
+                return super().forward(x)
+            x = OneHot(x[..., 0])
+        out = self.weight.t()[x.index]
+        if x.gain is not None:
+            out = out * x.gain.unsqueeze(-1)
+        base = self.bias if x.off is None else nn.functional.linear(x.off, self.weight, self.bias)
+        return out + base
+
+
+def dense_observation(obs: torch.Tensor, categories: int) -> torch.Tensor:
+    """The float32 policy input of a task's ``observation``: the one-hot of an index observation
+    (``categories > 0``, ``obs`` int64 ``[..., 1]``), else ``obs`` itself.
+
+    For modules that need the dense vector (concatenations, plain MLPs).
+    """
+    if not categories:
+        return obs
+    return nn.functional.one_hot(obs[..., 0], categories).to(torch.float32)
+
+
+class DenseObservation(nn.Module):
+    """:func:`dense_observation` as a module (the first layer of a plain MLP on an index observation)."""
+
+    def __init__(self, categories: int):
+        super().__init__()
+        self.categories = categories
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return dense_observation(obs, self.categories)
+
+
+def _mlp(
+    in_dim: int, out_dim: int, hidden: tuple[int, ...], activation: type[nn.Module], gain: float, index_input: bool
+) -> nn.Module:
     net = MLP(in_features=in_dim, out_features=out_dim, num_cells=list(hidden), activation_class=activation)
+    if index_input:  # the same layer (weights, init, RNG draws) that also reads indices and OneHot
+        net[0].__class__ = OneHotLinear
     linears = [m for m in net.modules() if isinstance(m, nn.Linear)]
     for layer in linears:  # orthogonal init, as in the PPO implementation details
         nn.init.orthogonal_(layer.weight, gain=2**0.5)
@@ -141,18 +243,25 @@ def make_actor_critic(
     hidden: tuple[int, ...] = (64, 64),
     activation: str = "tanh",
     normalize_obs: bool = True,
+    obs_categories: int = 0,
 ) -> ActorCritic:
     """A PPO actor (TanhNormal for continuous actions, Categorical for discrete) and critic.
 
     Both read ``observation`` through one shared :class:`RunningNorm` (if ``normalize_obs``).
+    With ``obs_categories = n > 0`` the observation is a state index (int64 ``[..., 1]``) and
+    the networks are those of its ``n``-wide one-hot (:class:`OneHotNorm`, :class:`OneHotLinear`):
+    the same function, without the one-hot's cost.
     """
+    if obs_categories and obs_categories != obs_dim:
+        raise ValueError(f"obs_categories={obs_categories} must equal obs_dim={obs_dim} (the one-hot's width)")
     if activation not in ("tanh", "relu"):
         raise ValueError(f"algo.activation={activation!r}; accepted: ['relu', 'tanh']")
     act = {"tanh": nn.Tanh, "relu": nn.ReLU}[activation]
-    norm = RunningNorm(obs_dim) if normalize_obs else nn.Identity()
+    index = obs_categories > 0
+    norm = (OneHotNorm(obs_dim) if index else RunningNorm(obs_dim)) if normalize_obs else nn.Identity()
     low = high = None
     if discrete:
-        policy_body = _mlp(obs_dim, discrete, hidden, act, gain=0.01)
+        policy_body = _mlp(obs_dim, discrete, hidden, act, 0.01, index)
         module = TensorDictModule(nn.Sequential(norm, policy_body), in_keys=["observation"], out_keys=["logits"])
         actor = ProbabilisticActor(
             module,
@@ -164,7 +273,8 @@ def make_actor_critic(
         )
     else:
         n_act = action_spec.shape[-1]
-        policy_body = nn.Sequential(_mlp(obs_dim, n_act, hidden, act, gain=0.01), AddStateIndependentNormalScale(n_act))
+        mlp = _mlp(obs_dim, n_act, hidden, act, 0.01, index)
+        policy_body = nn.Sequential(mlp, AddStateIndependentNormalScale(n_act))
         module = TensorDictModule(nn.Sequential(norm, policy_body), in_keys=["observation"], out_keys=["loc", "scale"])
         low, high = action_spec.space.low[0], action_spec.space.high[0]
         actor = ProbabilisticActor(
@@ -176,6 +286,6 @@ def make_actor_critic(
             distribution_kwargs={"low": low, "high": high},
             return_log_prob=True,
         )
-    value_body = _mlp(obs_dim, 1, hidden, act, gain=1.0)
+    value_body = _mlp(obs_dim, 1, hidden, act, 1.0, index)
     critic = ValueOperator(nn.Sequential(norm, value_body), in_keys=["observation"])
     return ActorCritic(actor, critic, norm, policy_body, value_body, discrete, low, high)

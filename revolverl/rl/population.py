@@ -28,13 +28,11 @@ from tensordict import TensorDict
 from torch import nn
 from torchrl.modules import TanhNormal
 
-from revolverl.envs.batched import TaskEnv
-from revolverl.envs.make import parse_reward
-from revolverl.envs.native import NativeTaskEnv
+from revolverl.envs.make import env_class, parse_reward
 from revolverl.envs.transforms import RewardSpec
 from revolverl.gp.program import RewardProgram
 from revolverl.rl.loss import _EPS
-from revolverl.rl.networks import ActorCritic, RunningNorm, make_actor_critic
+from revolverl.rl.networks import ActorCritic, OneHot, OneHotLinear, RunningNorm, make_actor_critic
 from revolverl.rl.ppo import PPOConfig, TrainResult
 from revolverl.tasks.base import Task, aggregate
 
@@ -73,6 +71,9 @@ class BatchedActorCritic:
         self.low = None if ac0.low is None else ac0.low.to(device)
         self.high = None if ac0.high is None else ac0.high.to(device)
         self.normalize_obs = isinstance(ac0.norm, RunningNorm)
+        first = _linears(ac0.policy_body)[0]
+        # an index observation (OneHotLinear first layers): the norm's output is a sparse OneHot
+        self.categories = first.in_features if isinstance(first, OneHotLinear) else 0
         if self.normalize_obs:
             self.mean = torch.stack([ac.norm.mean for ac in acs]).unsqueeze(1).to(device)  # [K, 1, D]
             self.var = torch.stack([ac.norm.var for ac in acs]).unsqueeze(1).to(device)
@@ -84,8 +85,20 @@ class BatchedActorCritic:
         out = [t for layer in self.policy + self.value for t in layer]
         return out + ([self.log_scale] if self.log_scale is not None else [])
 
-    def norm(self, obs: torch.Tensor) -> torch.Tensor:
-        """``[K, N, D]`` raw to normalised observations, each learner with its own statistics."""
+    def norm(self, obs: torch.Tensor) -> torch.Tensor | OneHot:
+        """``[K, N, D]`` raw to normalised observations, each learner with its own statistics.
+
+        An index observation (``[K, N, 1]``) gives a :class:`OneHot` (``off`` ``[K, 1, n]``,
+        ``index`` and ``gain`` ``[K, N]``), as :class:`~revolverl.rl.networks.OneHotNorm`.
+        """
+        if self.categories:
+            index = obs[..., 0]
+            if not self.normalize_obs:
+                return OneHot(index)
+            inv = torch.rsqrt(self.var + self.eps)
+            off = (-self.mean * inv).clamp(-self.clip, self.clip)
+            on = ((1 - self.mean) * inv).clamp(-self.clip, self.clip)
+            return OneHot(index, off, (on - off)[:, 0].gather(1, index))
         if not self.normalize_obs:
             return obs
         return ((obs - self.mean) / torch.sqrt(self.var + self.eps)).clamp(-self.clip, self.clip)
@@ -95,18 +108,31 @@ class BatchedActorCritic:
         """Merge each learner's batch ``[K, N, D]`` into its statistics (as :meth:`RunningNorm.update`)."""
         if not self.normalize_obs:
             return
-        x = obs.to(self.mean.dtype)
-        n = x.shape[1]
-        b_mean, b_var = x.mean(1, keepdim=True), x.var(1, unbiased=False, keepdim=True)
+        n = obs.shape[1]
+        if self.categories:  # frequencies of the one-hot components, and their 0/1 variances
+            ones = torch.ones(obs.shape[:2], dtype=self.mean.dtype, device=obs.device)
+            counts = torch.zeros(self.k, self.categories, dtype=self.mean.dtype, device=obs.device)
+            b_mean = (counts.scatter_add_(1, obs[..., 0], ones) / n).unsqueeze(1)
+            b_var = b_mean * (1 - b_mean)
+        else:
+            x = obs.to(self.mean.dtype)
+            b_mean, b_var = x.mean(1, keepdim=True), x.var(1, unbiased=False, keepdim=True)
         delta = b_mean - self.mean
         total = self.count + n
         self.mean = self.mean + delta * n / total
         self.var = (self.var * self.count + b_var * n + delta.square() * self.count * n / total) / total
         self.count = total
 
-    def _mlp(self, z: torch.Tensor, layers: list[tuple[torch.Tensor, torch.Tensor]]) -> torch.Tensor:
+    def _mlp(self, z: torch.Tensor | OneHot, layers: list[tuple[torch.Tensor, torch.Tensor]]) -> torch.Tensor:
         for i, (w, b) in enumerate(layers):
-            z = torch.baddbmm(b, z, w.transpose(1, 2))
+            if isinstance(z, OneHot):  # OneHotLinear, per learner: a row of W^T per sample
+                wt = w.transpose(1, 2)
+                rows = wt[torch.arange(self.k, device=wt.device).unsqueeze(1), z.index]
+                if z.gain is not None:
+                    rows = rows * z.gain.unsqueeze(-1)
+                z = rows + (b if z.off is None else torch.baddbmm(b, z.off, wt))
+            else:
+                z = torch.baddbmm(b, z, w.transpose(1, 2))
             if i < len(layers) - 1:
                 z = self.act(z)
         return z
@@ -161,7 +187,7 @@ class PopulationEnv:
     :func:`~revolverl.tasks.base.aggregate`) on plain tensors, and resets finished sub-envs in place.
 
     Args:
-        task: the task (its ``native`` option picks :class:`NativeTaskEnv` over :class:`TaskEnv`).
+        task: the task (:func:`~revolverl.envs.make.env_class` picks the env).
         num_envs: all sub-envs (K learners times ``cfg.num_envs``).
         seed: the env seed.
         device: where the tensors live.
@@ -169,8 +195,7 @@ class PopulationEnv:
     """
 
     def __init__(self, task: Task, num_envs: int, seed: int, device: str | torch.device, features: list[str]):
-        cls = NativeTaskEnv if task.options.get("native", False) else TaskEnv
-        self.base = cls(task, num_envs=num_envs, seed=seed, device=device, features=features)
+        self.base = env_class(task)(task, num_envs=num_envs, seed=seed, device=device, features=features)
         self.n, self.device, self.metric = num_envs, self.base.device, task.metric
         self.action_spec = self.base.action_spec
         # a CPU env checks for finished episodes for free; elsewhere reset with a mask every step (no sync)
@@ -252,7 +277,12 @@ class _Update:
             group["lr"] = lr
 
     def loss(
-        self, z: torch.Tensor, action: torch.Tensor, old_log_prob: torch.Tensor, adv: torch.Tensor, target: torch.Tensor
+        self,
+        z: torch.Tensor | OneHot,
+        action: torch.Tensor,
+        old_log_prob: torch.Tensor,
+        adv: torch.Tensor,
+        target: torch.Tensor,
     ) -> torch.Tensor:
         """Each learner's PPO loss ``[K]`` on its minibatch (``adv``, ``target``: ``[K, M]``)."""
         cfg = self.cfg
@@ -283,14 +313,18 @@ class _Update:
         self, z: torch.Tensor, action: torch.Tensor, logp: torch.Tensor, adv: torch.Tensor, target: torch.Tensor
     ):
         """Update on flat per-learner batches ``[K, N, ...]``; ``z`` already normalised."""
-        cfg, (k, n) = self.cfg, z.shape[:2]
-        data = [t.reshape(k * n, *t.shape[2:]) for t in (z, action, logp, adv, target)]
-        offset = (torch.arange(k, device=z.device) * n).unsqueeze(1)
+        cfg, (k, n), m = self.cfg, logp.shape, self.cfg.minibatch_size
+        flat = [z] if isinstance(z, torch.Tensor) else [z.index] + ([] if z.gain is None else [z.gain])
+        data = [t.reshape(k * n, *t.shape[2:]) for t in (*flat, action, logp, adv, target)]
+        offset = (torch.arange(k, device=logp.device) * n).unsqueeze(1)
         for _ in range(cfg.epochs):
-            perm = torch.rand(k, n, device=z.device).argsort(1) + offset  # one permutation per learner
-            for start in range(0, n - cfg.minibatch_size + 1, cfg.minibatch_size):
-                idx = perm[:, start : start + cfg.minibatch_size].reshape(-1)
-                self.step(*(t[idx].reshape(k, cfg.minibatch_size, *t.shape[1:]) for t in data))
+            perm = torch.rand(k, n, device=logp.device).argsort(1) + offset  # one permutation per learner
+            for start in range(0, n - m + 1, m):
+                idx = perm[:, start : start + m].reshape(-1)
+                mb = [t[idx].reshape(k, m, *t.shape[1:]) for t in data]
+                if not isinstance(z, torch.Tensor):  # OneHot: minibatch its index (and gain), share off
+                    mb[: len(flat)] = [OneHot(mb[0], z.off, mb[1] if z.gain is not None else None)]
+                self.step(*mb)
 
 
 def _combined_seed(seeds: list[int]) -> int:
@@ -308,7 +342,13 @@ def init_learners(task: Task, action_spec, cfg: PPOConfig, seeds: list[int]) -> 
         torch.manual_seed(s)
         acs.append(
             make_actor_critic(
-                task.obs_dim, action_spec, task.discrete_actions, cfg.hidden, cfg.activation, cfg.normalize_obs
+                task.obs_dim,
+                action_spec,
+                task.discrete_actions,
+                cfg.hidden,
+                cfg.activation,
+                cfg.normalize_obs,
+                task.obs_categories,
             )
         )
     return acs

@@ -19,7 +19,7 @@ from torchrl.objectives.value import GAE
 from revolverl.envs.make import make_env
 from revolverl.envs.transforms import RewardSpec
 from revolverl.rl.loss import FusedPPOLoss
-from revolverl.rl.networks import ActorCritic, RunningNorm, make_actor_critic
+from revolverl.rl.networks import ActorCritic, RunningNorm, make_actor_critic, take_rows
 from revolverl.tasks.base import Task
 
 
@@ -181,7 +181,13 @@ class PPOLearner:
         self.cfg = cfg
         self.env = make_env(task, reward, cfg.num_envs, seed, cfg.num_workers, cfg.device, keep_features)
         self.ac = make_actor_critic(
-            task.obs_dim, self.env.action_spec, task.discrete_actions, cfg.hidden, cfg.activation, cfg.normalize_obs
+            task.obs_dim,
+            self.env.action_spec,
+            task.discrete_actions,
+            cfg.hidden,
+            cfg.activation,
+            cfg.normalize_obs,
+            task.obs_categories,
         )
         self.update = PPOUpdate(self.ac, cfg)
         self.gae = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=self.ac.critic, average_gae=False)
@@ -366,6 +372,6 @@ class PPOUpdate:
             for start in range(0, n - size + 1, size):
                 idx = perm[start : start + size]
                 if cfg.loss == "fused":
-                    self.step(self.loss.on_normalized(*(t[idx] for t in tensors)))
+                    self.step(self.loss.on_normalized(*(take_rows(t, idx) for t in tensors)))
                 else:
                     self.step(dict(self.loss(data[idx]).items()))

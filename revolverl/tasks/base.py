@@ -140,11 +140,19 @@ class Task:
 
     @property
     def obs_dim(self) -> int:
-        """Size of the policy observation."""
+        """Size of the policy observation (of its one-hot, for an index observation)."""
         raise NotImplementedError
 
+    @property
+    def obs_categories(self) -> int:
+        """``n > 0``: the policy observation is a state index (int64 ``[E, 1]``) into ``n = obs_dim``
+        states, which networks read as its one-hot (:func:`revolverl.rl.networks.make_actor_critic`);
+        0: a float32 vector ``[E, obs_dim]``."""
+        return 0
+
     def encode(self, raw: list) -> np.ndarray:
-        """Raw gymnasium observations of E envs to the float32 policy input ``[E, obs_dim]``."""
+        """Raw gymnasium observations of E envs to the policy input ``[E, obs_dim]`` (``[E, 1]`` indices if
+        :attr:`obs_categories`)."""
         return np.asarray(raw, dtype=np.float32).reshape(len(raw), -1)
 
     def decode(self, raw: list) -> np.ndarray:

@@ -26,7 +26,8 @@ def native_options(name: str, native: bool, kw: dict) -> None:
 class TaxiTask(Task):
     """Taxi: M is the steps left (time limit minus steps used) on delivery, 0 otherwise.
 
-    Observation features are the decoded state; the policy sees a one-hot of the 500 states.
+    Observation features are the decoded state; the policy sees the state index (int64 ``[E, 1]``),
+    which its networks read as a one-hot of the 500 states (``obs_categories``).
     ``passenger_loc`` 4 means the passenger is in the taxi (also the bool ``passenger_in_taxi``).
     """
 
@@ -50,10 +51,12 @@ class TaxiTask(Task):
     def obs_dim(self) -> int:
         return 500
 
+    @property
+    def obs_categories(self) -> int:
+        return 500
+
     def encode(self, raw: list) -> np.ndarray:
-        out = np.zeros((len(raw), 500), dtype=np.float32)
-        out[np.arange(len(raw)), np.asarray(raw, dtype=np.int64)] = 1.0
-        return out
+        return np.asarray(raw, dtype=np.int64).reshape(len(raw), 1)
 
     def decode(self, raw: list) -> np.ndarray:
         s = np.asarray(raw, dtype=np.int64)

@@ -41,7 +41,7 @@ class NativeSim:
         raise NotImplementedError
 
     def observation(self) -> torch.Tensor:
-        """The policy observation of the current state, float32 ``[E, task.obs_dim]`` (``task.encode``)."""
+        """The policy observation of the current state, as ``task.encode`` gives it."""
         raise NotImplementedError
 
     def decoded(self) -> list[torch.Tensor]:

@@ -77,8 +77,7 @@ class TaxiSim(NativeSim):
         return self.reward_table[idx], self.terminated_table[idx]
 
     def observation(self) -> torch.Tensor:
-        out = torch.zeros(self.num_envs, N_STATES, device=self.device)
-        return out.scatter_(1, self.s.unsqueeze(1), 1.0)
+        return self.s.unsqueeze(1)  # the state index; networks read it as its one-hot
 
     def decoded(self) -> list[torch.Tensor]:
         # gymnasium's encoding: ((taxi_row * 5 + taxi_col) * 5 + passenger_loc) * 4 + destination;
