@@ -3,12 +3,14 @@
 # Arguments are Hydra overrides of recipes/evolve.py, e.g.
 #   bash scripts/run.sh env=taxi experiment=quick
 #   bash scripts/run.sh env=ant gp.pop=50
-# With no arguments: CartPole on the quick budget (8 programs, 4 generations, 50k frames each;
-# about 4 minutes on 2 CPU cores).
+# With no arguments: Taxi on the quick budget with a larger GP (24 programs, 6 generations, one
+# seed, 200k frames each), 12 programs per population job (evaluator.batch: one job per core on a
+# 2-core machine); about 5 minutes on 2 CPU cores, and the last line compares the best evolved
+# reward's F_post with the original reward's.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 if [ "$#" -eq 0 ]; then
-  set -- env=cartpole experiment=quick
+  set -- env=taxi experiment=quick gp.pop=24 gp.generations=6 evaluator.batch=12
 fi
 exec .venv/bin/python recipes/evolve.py "$@"

@@ -2,6 +2,8 @@
 # Task 'half_cheetah' (revolverl.tasks). Features, metric and original reward: revolverl/tasks/.
 env:
   name: half_cheetah
-  options: {}            # task factory options, e.g. {derived_blocks: true}
+  options:              # task factory options, e.g. derived_blocks: true
+    batched_physics: true  # step the sub-envs' MuJoCo physics in batch (revolverl.envs.mujoco_batch; same values)
+    physics_threads: 0     # its threads (0: the usable cores, at most 8; 1 in a processes-backend worker)
   quick_frames: 100000       # algo.frames under experiment=quick
 
