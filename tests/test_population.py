@@ -12,7 +12,7 @@ from revolverl.envs import make_env
 from revolverl.fitness import score_seed
 from revolverl.rl import PPOConfig, PPOLearner, train
 from revolverl.rl.loss import FusedPPOLoss
-from revolverl.rl.networks import ActorCritic, fast_tanh, make_actor_critic
+from revolverl.rl.networks import ActorCritic, make_actor_critic
 from revolverl.rl.population import BatchedActorCritic, PopulationEnv, _Update, init_learners, train_population
 
 CPU = torch.device("cpu")
@@ -176,15 +176,3 @@ def test_population_matches_single_runs_statistically():
         p = permutation_test(a, b, n=20_000, seed=0).pvalue
         assert p > 0.01, (key, a, b, p)
     assert np.mean([r.F_train for r in pop]) > 50  # it learns (random: ~22)
-
-
-def test_fast_tanh_matches_tanh_and_its_gradient():
-    x = torch.cat([torch.linspace(-30, 30, 2001), torch.tensor([0.0, 1e-12, -1e-12, 88.0, -88.0])]).requires_grad_()
-    ref = x.detach().clone().requires_grad_()
-    y, y_ref = fast_tanh(x), torch.tanh(ref)
-    torch.testing.assert_close(y, y_ref, rtol=0, atol=3e-7)
-    assert y.abs().max() <= 1.0 and torch.isfinite(y).all()
-    weights = torch.randn_like(y)
-    (y * weights).sum().backward()
-    (y_ref * weights).sum().backward()
-    torch.testing.assert_close(x.grad, ref.grad, rtol=0, atol=1e-6)

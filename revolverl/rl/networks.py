@@ -44,31 +44,6 @@ class RunningNorm(nn.Module):
         return ((x - self.mean) / torch.sqrt(self.var + self.eps)).clamp(-self.clip, self.clip)
 
 
-class _SigmoidTanh(torch.autograd.Function):
-    @staticmethod
-    def forward(ctx, x: torch.Tensor) -> torch.Tensor:
-        y = torch.sigmoid(x * 2).mul_(2).sub_(1)
-        ctx.save_for_backward(y)
-        return y
-
-    @staticmethod
-    def backward(ctx, grad: torch.Tensor) -> torch.Tensor:
-        (y,) = ctx.saved_tensors
-        return torch.ops.aten.tanh_backward(grad, y)
-
-
-def fast_tanh(x: torch.Tensor) -> torch.Tensor:
-    """``tanh`` as ``2 sigmoid(2x) - 1`` on CPU (``torch.tanh``'s backward), ``torch.tanh`` elsewhere.
-
-    Float32 ``torch.tanh`` costs ~3.4 ns per element on an AVX2 CPU against ~1 ns for
-    ``sigmoid``; on the population trainer's wide activations that is a fifth of an update.
-    The two agree to ~2e-7 (absolute).
-    """
-    if x.device.type != "cpu":
-        return torch.tanh(x)
-    return _SigmoidTanh.apply(x)
-
-
 class OneHot(NamedTuple):
     """A batch of (normalised) one-hot vectors of ``n`` states, kept sparse.
 

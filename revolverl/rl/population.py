@@ -32,7 +32,7 @@ from revolverl.envs.make import env_class, parse_reward
 from revolverl.envs.transforms import RewardSpec
 from revolverl.gp.program import RewardProgram
 from revolverl.rl.loss import _EPS
-from revolverl.rl.networks import ActorCritic, OneHot, OneHotLinear, RunningNorm, fast_tanh, make_actor_critic
+from revolverl.rl.networks import ActorCritic, OneHot, OneHotLinear, RunningNorm, make_actor_critic
 from revolverl.rl.ppo import PPOConfig, TrainResult
 from revolverl.tasks.base import Task, aggregate
 
@@ -52,7 +52,7 @@ class BatchedActorCritic:
     def __init__(self, acs: list[ActorCritic], device: torch.device):
         ac0 = acs[0]
         self.k, self.discrete = len(acs), ac0.discrete
-        self.act = fast_tanh if isinstance(_act_of(ac0.value_body), nn.Tanh) else torch.relu
+        self.act = torch.tanh if isinstance(_act_of(ac0.value_body), nn.Tanh) else torch.relu
 
         def stack(tensors: list[torch.Tensor]) -> torch.Tensor:
             return torch.stack([t.detach() for t in tensors]).to(device).requires_grad_(True)
