@@ -106,7 +106,7 @@ class PhaseTimer:
     def __init__(self):
         from revolverl.envs import mujoco_batch
         from revolverl.envs.batched import TaskEnv
-        from revolverl.rl import population
+        from revolverl.rl import batched_ppo, population
 
         self.total: dict[str, float] = defaultdict(float)
         self._stack: list[str] = []
@@ -118,7 +118,7 @@ class PhaseTimer:
         self._wrap(population.PopulationEnv, "__init__", "env set-up")
         self._wrap(population.PopulationEnv, "step", "episode bookkeeping")
         self._wrap(population, "_rollout", "policy")
-        self._wrap(population._Update, "__call__", "update")
+        self._wrap(batched_ppo._Update, "__call__", "update")
 
     def _wrap(self, owner, name: str, phase: str) -> None:
         fn = owner.__dict__[name]

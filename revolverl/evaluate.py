@@ -179,41 +179,60 @@ def evaluate_expression(
     return out
 
 
-def evaluate_batch(spec: EvalSpec, expressions: list[str]) -> list[EvalResult]:
+def evaluate_batch(
+    spec: EvalSpec, expressions: list[str], fraction: float = 1.0, resume: list[list[dict[str, Any]]] | None = None
+) -> list[EvalResult]:
     """Score several programs with one population training of all their (program, seed) learners.
 
     The population trainer (:func:`revolverl.rl.population.train_population`) trains the
     learners together, networks batched, on one env; each is then scored as a single run
     (F_train, F_post on its own evaluation episodes). A learner's figures are statistically
     those of a single run, not bit for bit: the learners share one random stream.
+
+    Args:
+        spec: what every evaluation shares.
+        expressions: the programs.
+        fraction: of ``algo.frames`` to train (successive halving's lower rungs); below 1,
+            or with ``resume``, each result carries its learners' ``checkpoints``.
+        resume: per program, the ``checkpoints`` of its previous rung (one per seed).
     """
     from revolverl import tasks
     from revolverl.fitness import score_seed
     from revolverl.rl import algo_config
-    from revolverl.rl.population import train_population
+    from revolverl.rl.population import train_population, train_population_until
 
     t0 = time.perf_counter()
     task = tasks.get(spec.task, **spec.task_options)
     programs = [RewardProgram.from_string(e, task.features) for e in expressions]
-    outs = [EvalResult(key=p.key, expression=e, fitness=spec.worst) for p, e in zip(programs, expressions, strict=True)]
+    outs = [EvalResult(key=p.key, expression=e, fitness=spec.worst, fidelity=fraction)
+            for p, e in zip(programs, expressions, strict=True)]  # fmt: skip
+    n = len(spec.seeds)
     try:
         cfg = algo_config(spec.algo)
         pairs = [(p, seed) for p in programs for seed in spec.seeds]
-        trained = train_population(task, [p for p, _ in pairs], cfg, [seed for _, seed in pairs])
+        learners = ([p for p, _ in pairs], cfg, [seed for _, seed in pairs])
+        if fraction < 1.0 or resume is not None:
+            flat = None if resume is None else [ck for cks in resume for ck in cks]
+            trained, cks = train_population_until(task, *learners, math.ceil(fraction * cfg.frames), flat)
+            for i, out in enumerate(outs):
+                out.checkpoints = cks[i * n : (i + 1) * n]
+        else:
+            trained = train_population(task, *learners)
         for i, out in enumerate(outs):
             values = []
             for j, seed in enumerate(spec.seeds):
-                tr = trained[i * len(spec.seeds) + j]
+                tr = trained[i * n + j]
                 res = score_seed(task, programs[i], cfg, seed, tr, spec.mode, time.perf_counter() - tr.wall_time)
                 values.append(_add_seed(out, res))
             try:
                 out.fitness = _mean_fitness(values)
             except FloatingPointError as err:  # this program scores `worst`; the others of the job stand
                 out.error = f"FloatingPointError: {err}"
+                out.checkpoints = None
     except Exception as err:  # the population failed: every program of it scores `worst`
         for out in outs:
             out.error = f"{type(err).__name__}: {err}\n{traceback.format_exc(limit=3)}"
-            out.fitness = spec.worst
+            out.fitness, out.checkpoints = spec.worst, None
     wall = (time.perf_counter() - t0) / len(outs)
     for out in outs:
         out.wall_time = wall
@@ -232,7 +251,7 @@ class Evaluator:
         evaluate_fn: the function scoring one expression (tests substitute a cheap one).
         batch: learners per job (``evaluator.batch``): above 1, the new programs go to the
             workers in groups of ``max(1, batch // len(seeds))``, each group one population
-            training (:func:`evaluate_batch`; PPO, full fidelity only).
+            training (:func:`evaluate_batch`; PPO only).
     """
 
     def __init__(
@@ -247,8 +266,6 @@ class Evaluator:
     ):
         if batch < 1:
             raise ValueError(f"evaluator.batch={batch!r} is invalid: must be an integer >= 1")
-        if batch > 1 and spec.fidelity.kind != "full":
-            raise ValueError(f"evaluator.batch={batch} trains populations from scratch; it needs gp.fidelity=full")
         self.spec, self.evaluate_fn, self.batch = spec, evaluate_fn, batch
         self.backend = backend if isinstance(backend, Backend) else Backend(backend, workers, address)
         self.journal = Path(journal) if journal is not None else None
@@ -311,7 +328,7 @@ class Evaluator:
 
     def _run(self, todo: list[tuple[str, str]], fraction: float = 1.0) -> Iterable[EvalResult]:
         if self.batch > 1:
-            yield from self._run_batched(todo)
+            yield from self._run_batched(todo, fraction)
             return
         if fraction == 1.0 and not any(self.cache.get(k) is not None and self.cache[k].checkpoints for k, _ in todo):
             calls = [(self.spec, expression) for _, expression in todo]
@@ -322,13 +339,24 @@ class Evaluator:
                 result = EvalResult(todo[i][0], todo[i][1], self.spec.worst, error=result.error, fidelity=fraction)
             yield result
 
-    def _run_batched(self, todo: list[tuple[str, str]]) -> Iterable[EvalResult]:
+    def _run_batched(self, todo: list[tuple[str, str]], fraction: float = 1.0) -> Iterable[EvalResult]:
         size = max(1, self.batch // len(self.spec.seeds))
         groups = [todo[i : i + size] for i in range(0, len(todo), size)]
-        calls = [(self.spec, [expression for _, expression in group]) for group in groups]
+        resumed = any(k in self.cache for k, _ in todo)  # successive halving's upper rungs go on from checkpoints
+        calls = [
+            (
+                self.spec,
+                [e for _, e in group],
+                fraction,
+                [self.cache[k].checkpoints for k, _ in group] if resumed else None,
+            )
+            for group in groups
+        ]
         for i, results in self.backend.map_unordered(evaluate_batch, calls):
             if isinstance(results, JobFailed):  # the worker died, hung or raised: the worst fitness for all
-                results = [EvalResult(k, e, self.spec.worst, error=results.error) for k, e in groups[i]]
+                results = [
+                    EvalResult(k, e, self.spec.worst, error=results.error, fidelity=fraction) for k, e in groups[i]
+                ]
             yield from results
 
     def close(self) -> None:

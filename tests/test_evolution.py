@@ -346,6 +346,36 @@ def test_batched_evaluation_scores_groups_with_the_population_trainer(tmp_path):
         Evaluator(spec, "serial", batch=0)
 
 
+def test_halving_with_population_jobs_resumes_survivors_across_jobs(tmp_path):
+    """gp.fidelity=halving with evaluator.batch: rungs are population jobs; survivors of two jobs go on in one."""
+    from revolverl.evaluate import Fidelity
+
+    algo = {**MOCK_ALGO, "frames": 2048, "frames_per_batch": 256}
+    halving = Fidelity("halving", eta=2, rungs=2)
+    spec = EvalSpec(task="cartpole", task_options={}, algo=algo, seeds=[0], fidelity=halving)
+    features = tasks.get("cartpole").features
+    texts = ("1.0", "0.0", "pole_angle", "mul(-1.0, pole_angle)")
+    programs = [RewardProgram.from_string(t, features) for t in texts]
+    journal = tmp_path / "evaluations.jsonl"
+    evaluator = Evaluator(spec, "processes", workers=2, journal=journal, batch=2)  # 2 programs per job
+    try:
+        results = evaluator.evaluate(programs)
+    finally:
+        evaluator.close()
+    lines = read_journal(journal)
+    assert [r.fidelity for r in lines[:6]] == [0.5] * 4 + [1.0] * 2 and all(r.error is None for r in lines)
+    low = {r.key: r.fitness for r in lines[:4]}
+    assert {r.key for r in lines[4:6]} == set(sorted(low, key=lambda k: -low[k])[:2])
+    assert sorted(r.frames for r in results) == [1024, 1024, 2048, 2048]  # compute: 3/4 of full evaluation
+    assert all(r.checkpoints is None for r in results)  # freed once the generation is scored
+    for top in lines[4:6]:  # resumed, not restarted: the full-budget record extends the half-budget one
+        half = next(r for r in lines[:4] if r.key == top.key)
+        assert top.seeds[0]["train_episodes"] > half.seeds[0]["train_episodes"]
+    for r in results:
+        above = [x.fitness for x in results if x.fidelity > r.fidelity]
+        assert not above or r.fitness <= min(above)
+
+
 def test_halving_a_failed_survivor_sets_no_floor():
     """A program that fails at the full budget scores `worst`; the programs dropped earlier keep their own figures."""
     from revolverl.evaluate import Fidelity

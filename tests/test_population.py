@@ -11,9 +11,10 @@ from revolverl.analysis import permutation_test
 from revolverl.envs import make_env
 from revolverl.fitness import score_seed
 from revolverl.rl import PPOConfig, PPOLearner, train
+from revolverl.rl.batched_ppo import BatchedActorCritic, _Update
 from revolverl.rl.loss import FusedPPOLoss
 from revolverl.rl.networks import ActorCritic, make_actor_critic
-from revolverl.rl.population import BatchedActorCritic, PopulationEnv, _Update, init_learners, train_population
+from revolverl.rl.population import PopulationEnv, init_learners, train_population, train_population_until
 
 CPU = torch.device("cpu")
 TINY = PPOConfig(frames=2048, frames_per_batch=512, num_envs=4, minibatch_size=128, epochs=2, eval_episodes=4)
@@ -142,6 +143,37 @@ def test_index_observations_train_as_their_one_hot():
         _Update(net, cfg).step(z, action, logp, adv, target)
     for a, b in zip(net_i.parameters(), net_d.parameters(), strict=True):
         torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-6)
+
+
+def test_resume_from_checkpoints_in_any_grouping():
+    """train_population_until: checkpoints round-trip exactly, survivors go on in another population."""
+    task = tasks.get("cartpole")
+    cfg = PPOConfig(**{**TINY.__dict__, "frames": 4096})
+    progs, seeds = ["original", "expr:add(pole_angle, 1.0)", "expr:1.0"], [0, 1, 2]
+    low, cks = train_population_until(task, progs, cfg, seeds, 1024)
+    assert [r.frames for r in low] == [1024] * 3 and [c["iteration"] for c in cks] == [2] * 3
+    minibatches = cfg.epochs * cfg.frames_per_batch // cfg.minibatch_size
+    assert all(c["optim"]["step"] == 2 * minibatches for c in cks)
+    # going on for no frames, in another grouping, gives back the same learners bit for bit
+    same, again = train_population_until(task, [progs[2], progs[0]], cfg, [2, 0], 1024, [cks[2], cks[0]])
+    for r, c, j in zip(same, again, (2, 0), strict=True):
+        torch.testing.assert_close(r.model.state_dict(), low[j].model.state_dict(), rtol=0, atol=0)
+        for a, b in zip(c["optim"]["exp_avg"] + c["optim"]["exp_avg_sq"],
+                        cks[j]["optim"]["exp_avg"] + cks[j]["optim"]["exp_avg_sq"], strict=True):  # fmt: skip
+            assert torch.equal(a, b)
+        assert r.train_fitness == low[j].train_fitness and r.curve == low[j].curve
+    # resumed to the full budget: one record of the whole run, the full run's schedule of updates
+    full, done = train_population_until(task, [progs[2], progs[0]], cfg, [2, 0], cfg.frames, [cks[2], cks[0]])
+    for r, c, j in zip(full, done, (2, 0), strict=True):
+        assert r.frames == cfg.frames and len(r.curve) == cfg.frames // cfg.frames_per_batch
+        assert r.curve[:2] == low[j].curve and r.train_fitness[: len(low[j].train_fitness)] == low[j].train_fitness
+        assert c["iteration"] == 8 and c["optim"]["step"] == 8 * minibatches
+        with pytest.raises(AssertionError):  # it trained on
+            torch.testing.assert_close(r.model.state_dict(), low[j].model.state_dict(), rtol=0, atol=0)
+    with pytest.raises(ValueError, match="one per learner"):
+        train_population_until(task, progs[:2], cfg, [0, 1], 2048, cks)
+    with pytest.raises(ValueError, match=r"iterations \[2, 8\]"):
+        train_population_until(task, progs[:2], cfg, [0, 1], 4096, [cks[0], done[0]])
 
 
 def test_zero_reward_learner_does_not_learn():
