@@ -17,6 +17,7 @@ A training that fails or yields non-finite fitness scores ``worst`` and keeps it
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import math
 import time
@@ -250,7 +251,8 @@ class Evaluator:
         journal: path of ``evaluations.jsonl`` (None: no journal).
         evaluate_fn: the function scoring one expression (tests substitute a cheap one).
         batch: learners per job (``evaluator.batch``): above 1, the new programs go to the
-            workers in groups of ``max(1, batch // len(seeds))``, each group one population
+            workers in groups of at most ``max(1, batch // len(seeds))`` (as even as can be,
+            one per worker at least while there are enough), each group one population
             training (:func:`evaluate_batch`; PPO only).
     """
 
@@ -340,8 +342,7 @@ class Evaluator:
             yield result
 
     def _run_batched(self, todo: list[tuple[str, str]], fraction: float = 1.0) -> Iterable[EvalResult]:
-        size = max(1, self.batch // len(self.spec.seeds))
-        groups = [todo[i : i + size] for i in range(0, len(todo), size)]
+        groups = _groups(todo, max(1, self.batch // len(self.spec.seeds)), self.backend.workers)
         resumed = any(k in self.cache for k, _ in todo)  # successive halving's upper rungs go on from checkpoints
         calls = [
             (
@@ -362,6 +363,23 @@ class Evaluator:
     def close(self) -> None:
         """Shut the backend's workers down."""
         self.backend.close()
+
+
+def _groups(todo: list, size: int, workers: int) -> list[list]:
+    """``todo`` in jobs of at most ``size``, as even as can be, their count a multiple of ``workers`` (up to one each).
+
+    A population job's time grows with its learners, so 20 programs at ``size`` 12 on 2
+    workers go as 10 + 10 (not 12 + 8), 25 as 7 + 6 + 6 + 6 and 5 survivors of a halving rung
+    as 3 + 2 (not 5 on one worker).
+    """
+    if not todo:
+        return []
+    jobs = min(len(todo), workers * math.ceil(math.ceil(len(todo) / size) / workers))  # a multiple of the workers
+    each, extra = divmod(len(todo), jobs)
+    cuts = [0]
+    for j in range(jobs):
+        cuts.append(cuts[-1] + each + (j < extra))
+    return [todo[a:b] for a, b in itertools.pairwise(cuts)]
 
 
 def read_journal(path: Path) -> list[EvalResult]:

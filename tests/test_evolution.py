@@ -346,6 +346,19 @@ def test_batched_evaluation_scores_groups_with_the_population_trainer(tmp_path):
         Evaluator(spec, "serial", batch=0)
 
 
+@pytest.mark.parametrize(
+    ("n", "size", "workers", "sizes"),
+    [(24, 12, 2, [12, 12]), (20, 12, 2, [10, 10]), (5, 12, 2, [3, 2]), (25, 12, 2, [7, 6, 6, 6]),
+     (1, 12, 2, [1]), (0, 12, 2, []), (3, 12, 8, [1, 1, 1]), (7, 2, 1, [2, 2, 2, 1])],
+)  # fmt: skip
+def test_population_jobs_are_even_and_fill_the_workers(n, size, workers, sizes):
+    from revolverl.evaluate import _groups
+
+    groups = _groups(list(range(n)), size, workers)
+    assert [len(g) for g in groups] == sizes
+    assert [x for g in groups for x in g] == list(range(n))  # every program once, in order
+
+
 def test_halving_with_population_jobs_resumes_survivors_across_jobs(tmp_path):
     """gp.fidelity=halving with evaluator.batch: rungs are population jobs; survivors of two jobs go on in one."""
     from revolverl.evaluate import Fidelity
