@@ -4,10 +4,10 @@ For each GP seed, two evolve runs of the same GP (population, generations, seed)
 with the native env and PPO, by default the README's main job (`gp.pop=24
 gp.generations=6`, 200k frames, population jobs of ``evaluator.batch=12``):
 ``gp.fidelity=full`` (the paper: every new program trains ``algo.frames``) and
-``gp.fidelity=halving`` (by default here eta 4 and 2 rungs: every new program trains 1/4
-of the budget, the best quarter go on, resumed, to the full budget; Taxi with 64 envs
-finishes no episode in its first 12,800 frames, so the project's default lowest rung of
-1/9 is too short for it). Compute is the environment frames of all trainings (the
+``gp.fidelity=halving`` (eta 4 and 2 rungs, the config default: every new program trains
+1/4 of the budget, the best quarter go on, resumed, to the full budget; Taxi with 64 envs
+finishes no episode in its first 12,800 frames, so a lowest rung of 1/9 is too short for
+it). Compute is the environment frames of all trainings (the
 logbook's ``frames``, which counts every frame once, resumed trainings included); the
 final best fitness is the best F_total of the last generation (a program dropped at a
 lower rung scores at most the lowest of those that went on, so the best is a
@@ -51,8 +51,11 @@ def evolve(out: Path, fidelity: str, args: argparse.Namespace, seed: int) -> dic
     with (out / "logbook.csv").open(newline="") as fh:
         rows = list(csv.DictReader(fh))
     best = json.loads((out / "hall_of_fame.json").read_text())["programs"][0]
+    with (out / "evaluations.jsonl").open() as fh:  # the best's last (full-budget) evaluation
+        record = [r for r in map(json.loads, fh) if r["key"] == best["key"]][-1]
+    f_post = sum(s["F_post"] for s in record["seeds"]) / len(record["seeds"])
     return {"frames": int(float(rows[-1]["frames"])), "best": float(rows[-1]["best"]), "wall": wall,
-            "best_fidelity": best["fidelity"], "expression": best["expression"],
+            "best_fidelity": best["fidelity"], "expression": best["expression"], "f_post": f_post,
             "per_gen": [round(float(r["best"]), 2) for r in rows]}  # fmt: skip
 
 
@@ -74,10 +77,13 @@ def main() -> None:
                 r = evolve(Path(tmp) / f"{fidelity}{seed}", fidelity, args, seed)
                 out.append(r)
                 print(f"seed {seed} {fidelity:<7}: {r['frames']:>11,} frames  best {r['best']:8.2f}  "
-                      f"per generation {r['per_gen']}  {r['wall']:.0f} s  (best: {r['expression']}, "
-                      f"fidelity {r['best_fidelity']})", flush=True)  # fmt: skip
+                      f"(F_post {r['f_post']:.1f})  per generation {r['per_gen']}  {r['wall']:.0f} s  "
+                      f"(best: {r['expression']}, fidelity {r['best_fidelity']})", flush=True)  # fmt: skip
     full, half = (statistics.mean(r["best"] for r in runs[k]) for k in ("full", "halving"))
     wins = sum(h["best"] >= f["best"] for h, f in zip(runs["halving"], runs["full"], strict=True))
+    delivers = {k: sum(r["f_post"] > 0 for r in v) for k, v in runs.items()}
+    print(f"best program's F_post > 0 (Taxi: it delivers): halving on {delivers['halving']}, full on "
+          f"{delivers['full']} of {len(args.seeds)} seeds")  # fmt: skip
     verdict = "equal or better" if half >= full else "lower"
     print(f"final best fitness, mean of {len(args.seeds)} GP seeds: halving {half:.2f} vs full {full:.2f} "
           f"({verdict}; halving equal or better on {wins} of {len(args.seeds)} seeds)")  # fmt: skip

@@ -37,7 +37,7 @@ SHAPE_KEYS = ("min_height", "max_height", "mut_min_height", "mut_max_height", "m
 
 def make_gp(cfg: DictConfig) -> tuple[EvolutionConfig, Fidelity]:
     gp = OmegaConf.to_container(cfg.gp, resolve=True)
-    fidelity = Fidelity(gp.pop("fidelity", "full"), int(gp.pop("halving_eta", 3)), int(gp.pop("halving_rungs", 3)))
+    fidelity = Fidelity(gp.pop("fidelity", "full"), int(gp.pop("halving_eta", 4)), int(gp.pop("halving_rungs", 2)))
     shape = {k: gp.pop(k) for k in SHAPE_KEYS if k in gp}
     if "const_range" in shape:
         shape["const_range"] = tuple(shape["const_range"])

@@ -90,8 +90,8 @@ class Fidelity:
     """
 
     kind: str = "full"
-    eta: int = 3
-    rungs: int = 3
+    eta: int = 4
+    rungs: int = 2
 
     def __post_init__(self):
         if self.kind not in FIDELITIES:

@@ -11,6 +11,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 if [ "$#" -eq 0 ]; then
-  set -- env=taxi experiment=quick gp.pop=24 gp.generations=6 evaluator.batch=12
+  set -- env=taxi experiment=quick gp.pop=24 gp.generations=6 evaluator.batch=12 gp.fidelity=halving
 fi
 exec .venv/bin/python recipes/evolve.py "$@"

@@ -13,5 +13,6 @@ mut_max_height: 2
 max_tree_height: 17  # static limit on crossover and mutation
 const_range: [-1.0, 1.0]
 fidelity: full     # full (the paper): every program trains algo.frames | halving: successive halving (below)
-halving_eta: 3     # halving: the best 1/eta of a rung go on, with eta times the budget
-halving_rungs: 3   # halving: budget levels; the lowest is eta**-(rungs-1) of algo.frames (1/9 by default)
+halving_eta: 4     # halving: the best 1/eta of a rung go on, with eta times the budget
+halving_rungs: 2   # halving: budget levels; the lowest is eta**-(rungs-1) of algo.frames (1/4 by default:
+                   # a 1/9 rung is too short for Taxi's quick 200k frames, bench/README.md)
