@@ -208,3 +208,21 @@ def test_population_matches_single_runs_statistically():
         p = permutation_test(a, b, n=20_000, seed=0).pvalue
         assert p > 0.01, (key, a, b, p)
     assert np.mean([r.F_train for r in pop]) > 50  # it learns (random: ~22)
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
+def test_population_and_halving_resume_on_cuda():
+    """The population trainer on CUDA (native Taxi): trains, checkpoints and goes on as on CPU."""
+    task = tasks.get("taxi")
+    cfg = PPOConfig(frames=8192, frames_per_batch=1024, num_envs=16, minibatch_size=256, epochs=2,
+                    eval_episodes=2, device="cuda")  # fmt: skip
+    progs = ["original", "expr:-1.0", "expr:mul(-0.5, destination)"]
+    low, cks = train_population_until(task, progs, cfg, [0, 1, 2], 2048)
+    assert all(r.frames == 2048 for r in low) and all(c["iteration"] == 2 for c in cks)
+    assert all(t.device.type == "cpu" for c in cks for t in c["optim"]["exp_avg"])  # checkpoints travel on CPU
+    full, _ = train_population_until(task, progs[1:], cfg, [1, 2], cfg.frames, cks[1:])
+    for r in full:
+        assert r.frames == cfg.frames and len(r.curve) == 8 and r.model is not None
+        assert all(p.device.type == "cpu" for p in r.model.parameters())
+        s = score_seed(task, "original", cfg, 0, r, "total", 0.0)
+        assert s.post_episodes == 2 and math.isfinite(s.F_total)
