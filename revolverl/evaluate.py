@@ -328,14 +328,21 @@ class Evaluator:
             if ok:  # a failed training (scored `worst`) sets no floor
                 floor = min(floor, *ok)
 
+    def _resume(self, todo: list[tuple[str, str]]) -> dict[str, Any] | None:
+        """The programs' checkpoints by key on successive halving's upper rungs (their last rung's); None on a first."""
+        if not any(k in self.cache for k, _ in todo):
+            return None
+        return {k: self.cache[k].checkpoints for k, _ in todo}
+
     def _run(self, todo: list[tuple[str, str]], fraction: float = 1.0) -> Iterable[EvalResult]:
         if self.batch > 1:
             yield from self._run_batched(todo, fraction)
             return
-        if fraction == 1.0 and not any(self.cache.get(k) is not None and self.cache[k].checkpoints for k, _ in todo):
+        resume = self._resume(todo)
+        if fraction == 1.0 and resume is None:
             calls = [(self.spec, expression) for _, expression in todo]
         else:
-            calls = [(self.spec, e, fraction, self.cache[k].checkpoints if k in self.cache else None) for k, e in todo]
+            calls = [(self.spec, e, fraction, None if resume is None else resume[k]) for k, e in todo]
         for i, result in self.backend.map_unordered(self.evaluate_fn, calls):
             if isinstance(result, JobFailed):  # the worker died, hung or raised: the worst fitness
                 result = EvalResult(todo[i][0], todo[i][1], self.spec.worst, error=result.error, fidelity=fraction)
@@ -343,15 +350,10 @@ class Evaluator:
 
     def _run_batched(self, todo: list[tuple[str, str]], fraction: float = 1.0) -> Iterable[EvalResult]:
         groups = _groups(todo, max(1, self.batch // len(self.spec.seeds)), self.backend.workers)
-        resumed = any(k in self.cache for k, _ in todo)  # successive halving's upper rungs go on from checkpoints
+        resume = self._resume(todo)
         calls = [
-            (
-                self.spec,
-                [e for _, e in group],
-                fraction,
-                [self.cache[k].checkpoints for k, _ in group] if resumed else None,
-            )
-            for group in groups
+            (self.spec, [e for _, e in g], fraction, None if resume is None else [resume[k] for k, _ in g])
+            for g in groups
         ]
         for i, results in self.backend.map_unordered(evaluate_batch, calls):
             if isinstance(results, JobFailed):  # the worker died, hung or raised: the worst fitness for all
