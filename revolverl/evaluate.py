@@ -252,7 +252,7 @@ class Evaluator:
         evaluate_fn: the function scoring one expression (tests substitute a cheap one).
         batch: learners per job (``evaluator.batch``): above 1, the new programs go to the
             workers in groups of at most ``max(1, batch // len(seeds))`` (as even as can be,
-            one per worker at least while there are enough), each group one population
+            a multiple of the workers in number: :func:`_groups`), each group one population
             training (:func:`evaluate_batch`; PPO only).
     """
 
