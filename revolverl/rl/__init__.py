@@ -1,9 +1,10 @@
 """Policy learners on TorchRL: PPO (the paper's learner) and DQN (its cross-algorithm check)."""
 
-from revolverl.rl.algos import ALGOS, AlgoConfig, algo_config, algo_dict
+from revolverl.rl.algos import ALGOS, AlgoConfig, algo_config, algo_dict, check_task
 from revolverl.rl.dqn import DQNConfig
 from revolverl.rl.evaluation import evaluate
-from revolverl.rl.ppo import PPOConfig, PPOLearner, TrainResult, train
+from revolverl.rl.population import train_population, train_population_until
+from revolverl.rl.ppo import PPOConfig, PPOLearner, TrainResult, seed_run, train
 
 __all__ = [
     "ALGOS",
@@ -14,6 +15,10 @@ __all__ = [
     "TrainResult",
     "algo_config",
     "algo_dict",
+    "check_task",
     "evaluate",
+    "seed_run",
     "train",
+    "train_population",
+    "train_population_until",
 ]
