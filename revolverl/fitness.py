@@ -16,9 +16,8 @@ from typing import Any
 import numpy as np
 
 from revolverl.envs.transforms import RewardSpec
-from revolverl.rl import algos
+from revolverl.rl import PPOConfig, PPOLearner, TrainResult, algos
 from revolverl.rl.evaluation import evaluate
-from revolverl.rl.ppo import PPOConfig, PPOLearner, TrainResult
 from revolverl.tasks.base import Task
 
 FITNESS_MODES = ("total", "post", "train")

@@ -10,10 +10,9 @@ from revolverl import tasks
 from revolverl.analysis import permutation_test
 from revolverl.envs import make_env
 from revolverl.fitness import score_seed
-from revolverl.rl import PPOConfig, PPOLearner, train
-from revolverl.rl.batched_ppo import BatchedActorCritic, _Update
-from revolverl.rl.loss import FusedPPOLoss
-from revolverl.rl.networks import ActorCritic, make_actor_critic
+from revolverl.rl import PPOConfig, PPOLearner, evaluate, train
+from revolverl.rl.core import PPOCore
+from revolverl.rl.networks import ActorCritic, BatchedActorCritic, make_actor_critic
 from revolverl.rl.population import PopulationEnv, init_learners, train_population, train_population_until
 
 CPU = torch.device("cpu")
@@ -82,7 +81,7 @@ def _observations(task, *shape: int) -> torch.Tensor:
 
 @pytest.mark.parametrize("name, entropy", [("cartpole", 0.01), ("mock", 0.0), ("taxi", 0.01)])
 def test_batched_loss_and_step_equal_single_learners(name, entropy):
-    """Learner k's loss and clipped update equal FusedPPOLoss + clip_grad_norm_ + Adam on its own module."""
+    """Learner k's loss and clipped Adam step in a population of 3 equal those of a population of one."""
     task = tasks.get(name)
     env = make_env(task, num_envs=4)
     cfg = PPOConfig(entropy_coeff=entropy, max_grad_norm=0.05, minibatch_size=32)  # small: clipping is active
@@ -97,24 +96,20 @@ def test_batched_loss_and_step_equal_single_learners(name, entropy):
         action = net.dist(z).sample()
         logp = net.dist(z).log_prob(action) + 0.1 * torch.randn(3, n)  # ratios != 1
     adv, target = torch.randn(3, n), torch.randn(3, n)
-    update = _Update(net, cfg)
+    core = PPOCore(net, cfg)
     torch.manual_seed(0)
-    losses = update.loss(z, action, logp, adv, target)
-    update.step(z, action, logp, adv, target)
-    for k, ac in enumerate(acs):
-        fused = FusedPPOLoss(ac, cfg.clip_epsilon, entropy, cfg.critic_coeff)
+    losses = core.loss(z, action, logp, adv, target)
+    core.step(z, action, logp, adv, target)
+    for k, ac in enumerate(acs):  # learner k alone: a population of one
+        alone = PPOCore(BatchedActorCritic([ac], CPU), cfg)
+        one = [x[k : k + 1] for x in (obs, action, logp, adv, target)]
         torch.manual_seed(0)  # the entropy estimate of TanhNormal samples: same draws only for k = 0
-        terms = fused(obs[k], action[k], logp[k], adv[k].unsqueeze(-1), target[k].unsqueeze(-1))
+        loss = alone.loss(alone.net.norm(one[0]), *one[1:])
         if k == 0 or task.discrete_actions or not entropy:
-            torch.testing.assert_close(losses[k], sum(terms.values()), rtol=1e-5, atol=1e-6)
-        optim = torch.optim.Adam(ac.parameters(), lr=cfg.lr, eps=1e-5)
-        optim.zero_grad()
-        sum(terms.values()).backward()
-        torch.nn.utils.clip_grad_norm_(ac.parameters(), cfg.max_grad_norm)
-        optim.step()
-        after = net.write_into(k, init_learners(task, env.action_spec, cfg, [0])[0])
-        for a, b in zip(after.parameters(), ac.parameters(), strict=True):
-            torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-6)
+            torch.testing.assert_close(losses[k], loss[0], rtol=1e-5, atol=1e-6)
+        alone.step(alone.net.norm(one[0]), *one[1:])
+        for a, b in zip(alone.net.parameters(), net.parameters(), strict=True):
+            torch.testing.assert_close(a[0], b[k], rtol=1e-5, atol=1e-6)
 
 
 def test_index_observations_train_as_their_one_hot():
@@ -140,7 +135,7 @@ def test_index_observations_train_as_their_one_hot():
     action, logp = net_d.dist(z_d).sample().detach(), torch.zeros(2, 300)
     adv, target = torch.randn(2, 300), torch.randn(2, 300)
     for net, z in ((net_i, z_i), (net_d, z_d)):
-        _Update(net, cfg).step(z, action, logp, adv, target)
+        PPOCore(net, cfg).step(z, action, logp, adv, target)
     for a, b in zip(net_i.parameters(), net_d.parameters(), strict=True):
         torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-6)
 
@@ -226,3 +221,25 @@ def test_population_and_halving_resume_on_cuda():
         assert all(p.device.type == "cpu" for p in r.model.parameters())
         s = score_seed(task, "original", cfg, 0, r, "total", 0.0)
         assert s.post_episodes == 2 and math.isfinite(s.F_total)
+
+
+@pytest.mark.parametrize(
+    "name, reward",
+    [("cartpole", "expr:add(mul(pole_angle, -3.0), 1.0)"), ("taxi", "original"), ("hopper", "no_penalty")],
+)
+def test_population_of_one_is_a_single_run_bit_for_bit(name, reward):
+    """K = 1 of the population trainer and PPOLearner (the collector path) run the same core on the same
+    stream: the same weights, training episodes (F_train) and evaluation episodes (F_post)."""
+    task = tasks.get(name)
+    cfg = PPOConfig(frames=3 * 256, frames_per_batch=256, num_envs=4, minibatch_size=64, epochs=2, entropy_coeff=0.01)
+    (pop,) = train_population(task, [reward], cfg, seeds=[7])
+    single = train(task, reward, cfg, seed=7)
+    assert pop.frames == single.frames == cfg.frames and pop.train_fitness  # some episodes ended
+    assert pop.train_fitness == single.train_fitness
+    assert pop.train_original_returns == single.train_original_returns and pop.train_returns == single.train_returns
+    np.testing.assert_array_equal(np.asarray(pop.curve), np.asarray(single.curve))  # NaN where none ended
+    for a, b in zip(pop.model.state_dict().values(), single.model.state_dict().values(), strict=True):
+        for k in a:
+            assert torch.equal(a[k], b[k]), k
+    post = [evaluate(task, reward, r.model, episodes=4, seed=123)["fitness"] for r in (pop, single)]
+    assert post[0] == post[1] and len(post[0]) == 4

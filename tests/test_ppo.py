@@ -1,4 +1,4 @@
-"""PPO: the fused loss equals ClipPPOLoss, normalisation statistics, and learning that improves."""
+"""PPO: the core's loss equals ClipPPOLoss, normalisation statistics, and learning that improves."""
 
 import json
 import math
@@ -17,14 +17,21 @@ from revolverl import tasks
 from revolverl.envs import make_env
 from revolverl.fitness import combine, run_seed
 from revolverl.rl import PPOConfig, evaluate, train
-from revolverl.rl.loss import FusedPPOLoss
-from revolverl.rl.networks import RunningNorm, make_actor_critic
+from revolverl.rl.core import PPOCore
+from revolverl.rl.networks import BatchedActorCritic, make_actor_critic
+from revolverl.rl.norm import RunningNorm
 
-KEYS = ("observation", "action", "action_log_prob", "advantage", "value_target")
+
+def _ordered(ac):
+    """The module's parameters in BatchedActorCritic.parameters()'s order (policy, value, log-scale)."""
+    lin = [[m for m in body.modules() if isinstance(m, torch.nn.Linear)] for body in (ac.policy_body, ac.value_body)]
+    out = [t for layers in lin for m in layers for t in (m.weight, m.bias)]
+    return out + ([] if ac.discrete else [ac.policy_body[1].state_independent_scale])
 
 
 @pytest.mark.parametrize("name, entropy", [("hopper", 0.0), ("cartpole", 0.01), ("taxi", 0.01)])
-def test_fused_loss_equals_clip_ppo_loss(name, entropy):
+def test_core_loss_equals_clip_ppo_loss(name, entropy):
+    """PPOCore's loss of one learner (K = 1) and its gradients are TorchRL's ClipPPOLoss on the same modules."""
     task = tasks.get(name)
     env = make_env(task, "original", num_envs=4, seed=0)
     ac = make_actor_critic(task.obs_dim, env.action_spec, task.discrete_actions, obs_categories=task.obs_categories)
@@ -40,21 +47,27 @@ def test_fused_loss_equals_clip_ppo_loss(name, entropy):
     data = td.reshape(-1)[:64]
     ref = ClipPPOLoss(ac.actor, ac.critic, entropy_bonus=entropy > 0, entropy_coeff=entropy, critic_coeff=0.5,
                       loss_critic_type="l2", normalize_advantage=True)  # fmt: skip
-    fused = FusedPPOLoss(ac, 0.2, entropy, 0.5, True)
-    params = ac.parameters()
+    net = BatchedActorCritic([ac])
+    core = PPOCore(net, PPOConfig(entropy_coeff=entropy))
+    inputs = [data.get(k) for k in ("action", "action_log_prob")]
+    inputs += [data.get(k).squeeze(-1) for k in ("advantage", "value_target")]
+
+    def ours():
+        return core.loss(net.norm(data.get("observation")[None]), *(x[None] for x in inputs))[0]
+
+    def theirs():
+        return sum(v for k, v in ref(data).items() if k.startswith("loss_"))
+
     torch.manual_seed(0)
-    r = ref(data)
+    expected = theirs()
     torch.manual_seed(0)
-    f = fused(*(data.get(k) for k in KEYS))
-    assert set(f) == {k for k in r.keys() if k.startswith("loss_")}  # noqa: SIM118 (TensorDict keys)
-    for k in f:
-        torch.testing.assert_close(f[k], r[k], rtol=1e-6, atol=1e-7)
+    torch.testing.assert_close(ours(), expected, rtol=1e-6, atol=1e-7)
     torch.manual_seed(0)
-    g_ref = torch.autograd.grad(sum(v for k, v in ref(data).items() if k.startswith("loss_")), params)
+    g_ref = torch.autograd.grad(theirs(), _ordered(ac))
     torch.manual_seed(0)
-    g_fused = torch.autograd.grad(sum(fused(*(data.get(k) for k in KEYS)).values()), params)
-    for a, b in zip(g_ref, g_fused, strict=True):
-        torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-7)
+    g_core = torch.autograd.grad(ours(), net.parameters())
+    for a, b in zip(g_ref, g_core, strict=True):
+        torch.testing.assert_close(b.reshape(a.shape), a, rtol=1e-5, atol=1e-7)
 
 
 def test_running_norm_matches_numpy():
@@ -117,7 +130,6 @@ def test_collector_policy_is_the_actor():
         ({"frames": -5}, "algo.frames=-5"),
         ({"minibatch_size": 4096}, "algo.minibatch_size=4096"),
         ({"frames_per_batch": 1000, "num_envs": 16}, "multiple of"),
-        ({"loss": "mine"}, r"algo\.loss='mine'"),
     ],
 )
 def test_bad_ppo_config(kwargs, message):
@@ -277,14 +289,10 @@ def test_training_with_worker_processes_finishes_and_closes_once():
 
 def test_update_takes_a_batch_smaller_than_a_minibatch_as_one():
     """A shaper's subset of 10 samples with minibatches of 64 still gets its epochs of updates."""
-    from revolverl.rl.ppo import PPOUpdate
-
     task = tasks.get("cartpole")
     cfg = PPOConfig(frames=512, frames_per_batch=512, num_envs=8, epochs=2, minibatch_size=64)
-    ac = make_actor_critic(task.obs_dim, make_env(task).action_spec, task.discrete_actions)
-    data = TensorDict({"observation": torch.randn(10, 4), "action": torch.randint(0, 2, (10,)),
-                       "action_log_prob": torch.full((10,), -0.69), "advantage": torch.randn(10),
-                       "value_target": torch.randn(10)}, batch_size=[10])  # fmt: skip
-    before = [p.detach().clone() for p in ac.parameters()]
-    PPOUpdate(ac, cfg)(data)
-    assert any(not torch.equal(a, b) for a, b in zip(before, ac.parameters(), strict=True))
+    net = BatchedActorCritic([make_actor_critic(task.obs_dim, make_env(task).action_spec, task.discrete_actions)])
+    before = [p.detach().clone() for p in net.parameters()]
+    PPOCore(net, cfg).update(torch.randn(1, 10, 4), torch.randint(0, 2, (1, 10)), torch.full((1, 10), -0.69),
+                             torch.randn(1, 10), torch.randn(1, 10))  # fmt: skip
+    assert all(not torch.equal(a, b) for a, b in zip(before, net.parameters(), strict=True))

@@ -19,6 +19,5 @@ normalize_obs: true      # running mean/std inside the policy
 hidden: [64, 64]
 activation: tanh
 eval_episodes: 10        # deterministic episodes after training, for F_post
-loss: fused              # fused (same math as ClipPPOLoss, less overhead) | torchrl (ClipPPOLoss)
 threads: 1               # torch threads per run (0: torch's default)
 device: cpu

@@ -19,7 +19,7 @@ import torch
 from tensordict import TensorDictBase
 
 from revolverl.envs.transforms import RewardSpec
-from revolverl.rl.ppo import TrainResult
+from revolverl.rl.record import TrainResult
 
 StepReward = Callable[[TensorDictBase], torch.Tensor]
 C = TypeVar("C")

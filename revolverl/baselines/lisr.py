@@ -61,7 +61,8 @@ from revolverl.envs.transforms import RewardSpec
 from revolverl.gp.operators import GPConfig, Individual, make_toolbox
 from revolverl.gp.primitives import make_pset
 from revolverl.gp.program import RewardProgram
-from revolverl.rl.ppo import PPOConfig, PPOLearner, TrainResult
+from revolverl.rl.ppo import PPOConfig, PPOLearner
+from revolverl.rl.record import TrainResult
 from revolverl.tasks.base import Task
 
 FEATURE_SETS = ("observation", "all")

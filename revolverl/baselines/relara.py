@@ -22,7 +22,7 @@ deterministic shaping (``tanh`` of its mean, as the official actor's ``mean``).
 Departures from the published method:
 
 * Both agents are trained by PPO (the project's PPO with ``algo``; the RA with
-  its own actor-critic and :class:`~revolverl.rl.ppo.PPOUpdate`), not SAC with
+  its own actor-critic, one learner of :class:`~revolverl.rl.core.PPOCore`), not SAC with
   replay buffers, target networks and entropy autotuning: every method of the
   comparison uses the same PPO. The RA's PPO settings default to ``algo``'s.
 * No burn-in (official: 5e3 RA steps with uniform random shaping, 1e4 random PA
@@ -58,11 +58,12 @@ from typing import Any
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded
-from torchrl.objectives.value import GAE
 
 from revolverl.baselines.base import BaselineResult
-from revolverl.rl.networks import ActorCritic, RunningNorm, dense_observation, make_actor_critic
-from revolverl.rl.ppo import PPOConfig, PPOLearner, PPOUpdate
+from revolverl.rl.core import PPOCore
+from revolverl.rl.networks import ActorCritic, BatchedActorCritic, make_actor_critic
+from revolverl.rl.norm import dense_observation
+from revolverl.rl.ppo import PPOConfig, PPOLearner
 from revolverl.tasks.base import Task
 
 NAME = "relara"
@@ -162,8 +163,7 @@ class RewardAgent:
         s = cfg.shaping_scale
         spec = Bounded(low=-s, high=s, shape=(1, 1))
         self.ac: ActorCritic = make_actor_critic(self.obs_dim, spec, 0, ppo.hidden, ppo.activation, ppo.normalize_obs)
-        self.update = PPOUpdate(self.ac, ppo)
-        self.gae = GAE(gamma=ppo.gamma, lmbda=ppo.lmbda, value_network=self.ac.critic, average_gae=False)
+        self.core = PPOCore(BatchedActorCritic([self.ac]), ppo)  # the RA is one learner of the PPO core
 
     def inputs(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """The RA's observation ``[..., obs_dim + act]``: the PA's observation and action (one-hot if discrete)."""
@@ -218,13 +218,8 @@ class RewardAgent:
             td: the RA's trajectory ``[E, T]``.
             progress: the fraction of training done, which anneals the learning rate as the PA's.
         """
-        if self.ppo.anneal_lr:
-            self.update.set_lr(self.ppo.lr * (1.0 - progress))
-        with torch.no_grad():
-            self.gae(td)
-        self.update(td.reshape(-1))
-        if isinstance(self.ac.norm, RunningNorm):  # after the update, as the PA's normalisation
-            self.ac.norm.update(td.get("observation"))
+        self.core.learn_batch(progress, td)
+        self.core.net.write_into(0, self.ac)
 
 
 class _Trainer:

@@ -60,14 +60,15 @@ from dataclasses import dataclass
 from typing import Any
 
 import torch
-from tensordict import TensorDict, TensorDictBase
+from tensordict import TensorDictBase
 from torch import nn
 from torchrl.data import Categorical
-from torchrl.objectives.value import GAE
 
 from revolverl.baselines.base import BaselineResult
-from revolverl.rl.networks import RunningNorm, dense_observation, make_actor_critic
-from revolverl.rl.ppo import PPOConfig, PPOLearner, PPOUpdate
+from revolverl.rl.core import PPOCore
+from revolverl.rl.networks import BatchedActorCritic, make_actor_critic
+from revolverl.rl.norm import RunningNorm, dense_observation
+from revolverl.rl.ppo import PPOConfig, PPOLearner
 from revolverl.tasks.base import Task
 
 NAME = "rosa"
@@ -133,9 +134,9 @@ class Config:
         self.num_shaping_actions, self.rnd_embedding = int(self.num_shaping_actions), int(self.rnd_embedding)
 
     def ppo(self, algo: PPOConfig) -> PPOConfig:
-        """The Shaper's PPO settings: ``algo`` with this config's keys where set (always the fused loss)."""
+        """The Shaper's PPO settings: ``algo`` with this config's keys where set."""
         over = {"lr": self.lr, "epochs": self.epochs, "entropy_coeff": self.entropy_coeff}
-        return dataclasses.replace(algo, loss="fused", **{k: v for k, v in over.items() if v is not None})
+        return dataclasses.replace(algo, **{k: v for k, v in over.items() if v is not None})
 
 
 def _fixed_mlp(in_dim: int, out_dim: int, hidden: tuple[int, ...], out_gain: float = 1.0) -> nn.Sequential:
@@ -171,10 +172,10 @@ class Shaper:
         nets = (algo.hidden, algo.activation, algo.normalize_obs, obs_categories)
         self.switch = make_actor_critic(obs_dim, Categorical(2), 2, *nets)
         self.choose = make_actor_critic(obs_dim, Categorical(m), m, *nets)
-        self.switch_update = PPOUpdate(self.switch, self.ppo)
-        # the action policy reuses the switch critic's advantages: its own critic is not trained
-        self.choose_update = PPOUpdate(self.choose, dataclasses.replace(self.ppo, critic_coeff=0.0))
-        self.gae = GAE(gamma=self.ppo.gamma, lmbda=self.ppo.lmbda, value_network=self.switch.critic, average_gae=False)
+        # each policy is one learner of the PPO core; the action policy reuses the switch critic's
+        # advantages, so its own critic is not trained
+        self.switch_core = PPOCore(BatchedActorCritic([self.switch]), self.ppo)
+        self.choose_core = PPOCore(BatchedActorCritic([self.choose]), dataclasses.replace(self.ppo, critic_coeff=0.0))
         self.phi_net = _fixed_mlp(obs_dim + m, 1, cfg.potential_hidden).requires_grad_(False)
         self.rnd_target = _fixed_mlp(obs_dim, cfg.rnd_embedding, cfg.potential_hidden).requires_grad_(False)
         self.rnd_pred = _fixed_mlp(obs_dim, cfg.rnd_embedding, cfg.potential_hidden)
@@ -267,32 +268,20 @@ class Shaper:
 
     def _learn(self, obs, nobs, done, term, now, shaper_reward, progress: float) -> None:
         """PPO on the Shaper's trajectory: the switch on every state, the action where it intervened."""
-        td = TensorDict(
-            {"observation": obs, "action": now["g"], "action_log_prob": now["lp_g"],
-             "next": {"observation": nobs, "reward": shaper_reward.unsqueeze(-1).float(),
-                      "done": done.unsqueeze(-1), "terminated": term.unsqueeze(-1)}},
-            batch_size=obs.shape[:2],
-        )  # fmt: skip
-        with torch.no_grad():
-            self.gae(td)
-        if self.ppo.anneal_lr:
-            for update in (self.switch_update, self.choose_update):
-                update.set_lr(self.ppo.lr * (1.0 - progress))
-        flat = td.reshape(-1)
-        self.switch_update(flat)
+        cores = ((self.switch_core, self.switch), (self.choose_core, self.choose))
+        for core, _ in cores:
+            core.set_lr(progress)
+        adv, target = self.switch_core.advantages(obs[None], nobs[None], shaper_reward[None].float(), done[None],
+                                                  term[None])  # fmt: skip
+        flat = [x.reshape(1, -1, *x.shape[3:]) for x in (obs[None], adv, target)]
+        self.switch_core.update(flat[0], now["g"].reshape(1, -1), now["lp_g"].reshape(1, -1), flat[1], flat[2])
         on = now["g"].reshape(-1) == 1
-        n = int(on.sum())
-        if n >= 2:  # advantage standardisation needs two samples
-            sub = TensorDict(
-                {"observation": flat.get("observation")[on], "action": now["theta"].reshape(-1)[on],
-                 "action_log_prob": now["lp_theta"].reshape(-1)[on], "advantage": flat.get("advantage")[on],
-                 "value_target": flat.get("value_target")[on]},
-                batch_size=[n],
-            )  # fmt: skip
-            self.choose_update(sub)  # fewer samples than a minibatch: PPOUpdate takes them as one
-        for ac in (self.switch, self.choose):
-            if isinstance(ac.norm, RunningNorm):  # after the update, as the Controller's
-                ac.norm.update(obs)
+        if int(on.sum()) >= 2:  # advantage standardisation needs two samples; fewer than a minibatch is one
+            theta, lp_theta = now["theta"].reshape(1, -1)[:, on], now["lp_theta"].reshape(1, -1)[:, on]
+            self.choose_core.update(flat[0][:, on], theta, lp_theta, flat[1][:, on], flat[2][:, on])
+        for core, ac in cores:  # statistics after the update, as the Controller's; the modules follow
+            core.net.update_norm(flat[0])
+            core.net.write_into(0, ac)
 
     def _record(self) -> None:
         t, last = self.totals, self.last

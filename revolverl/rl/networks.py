@@ -1,9 +1,14 @@
-"""Policy and value networks for PPO on a task's env (TorchRL modules)."""
+"""Policy and value networks for PPO: one learner's TorchRL modules, and K learners stacked.
+
+:class:`ActorCritic` is one learner as TorchRL modules (a ``ProbabilisticActor`` and a
+``ValueOperator``): what a trained policy is handed back, evaluated and exported as.
+:class:`BatchedActorCritic` is K of them as stacked tensors, what :mod:`revolverl.rl.core` trains
+(a single run is K = 1), and what acts in the envs (:class:`CollectorPolicy`).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import torch
 from tensordict import TensorDictBase
@@ -12,132 +17,17 @@ from tensordict.nn.probabilistic import interaction_type
 from torch import nn
 from torchrl.modules import MLP, ProbabilisticActor, TanhNormal, ValueOperator
 
-
-class RunningNorm(nn.Module):
-    """Observation normalisation with running mean and variance (kept in the policy's state dict).
-
-    Statistics change only through :meth:`update`, called between PPO iterations,
-    so that one iteration's log-probabilities and values all see the same normalisation.
-    """
-
-    def __init__(self, dim: int, clip: float = 10.0, eps: float = 1e-8):
-        super().__init__()
-        self.register_buffer("mean", torch.zeros(dim))
-        self.register_buffer("var", torch.ones(dim))
-        self.register_buffer("count", torch.tensor(eps))
-        self.clip, self.eps = clip, eps
-
-    @torch.no_grad()
-    def update(self, x: torch.Tensor) -> None:
-        """Merge the statistics of a batch ``[..., dim]`` (parallel variance formula)."""
-        x = x.reshape(-1, x.shape[-1]).to(self.mean.dtype)
-        self._merge(x.mean(0), x.var(0, unbiased=False), x.shape[0])
-
-    def _merge(self, b_mean: torch.Tensor, b_var: torch.Tensor, n: int) -> None:
-        delta = b_mean - self.mean
-        total = self.count + n
-        self.mean += delta * n / total
-        self.var = (self.var * self.count + b_var * n + delta.square() * self.count * n / total) / total
-        self.count = total
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return ((x - self.mean) / torch.sqrt(self.var + self.eps)).clamp(-self.clip, self.clip)
-
-
-class OneHot(NamedTuple):
-    """A batch of (normalised) one-hot vectors of ``n`` states, kept sparse.
-
-    The dense vector of a sample is ``off`` everywhere but at its state ``index``, where it
-    is ``off[index] + gain``. :class:`OneHotLinear` applies a layer to it at the cost of a
-    row lookup instead of an ``n``-wide product.
-
-    Attributes:
-        index: int64 ``[...]`` state indices.
-        off: ``[n]`` value of every state's component when it is not the sample's (None: 0).
-        gain: ``[...]`` the jump at the sample's own state (None: 1).
-    """
-
-    index: torch.Tensor
-    off: torch.Tensor | None = None
-    gain: torch.Tensor | None = None
-
-    def rows(self, idx: torch.Tensor) -> OneHot:
-        """The samples ``idx`` (of the leading dim), as ``tensor[idx]`` selects a dense batch's."""
-        return OneHot(self.index[idx], self.off, None if self.gain is None else self.gain[idx])
-
-
-def take_rows(x: torch.Tensor | OneHot, idx: torch.Tensor) -> torch.Tensor | OneHot:
-    """``x[idx]`` for a tensor or a :class:`OneHot`."""
-    return x.rows(idx) if isinstance(x, OneHot) else x[idx]
-
-
-class OneHotNorm(RunningNorm):
-    """:class:`RunningNorm` of one-hot observations, read as state indices ``[..., 1]``.
-
-    Same statistics, updates and output as a ``RunningNorm(n)`` on the one-hot vectors (a
-    0/1 component's mean is its frequency ``m``, its variance ``m (1 - m)``), returned as a
-    sparse :class:`OneHot` rather than an ``[..., n]`` tensor.
-    """
-
-    def __init__(self, n: int, clip: float = 10.0, eps: float = 1e-8):
-        super().__init__(n, clip, eps)
-        self.n = n
-
-    @torch.no_grad()
-    def update(self, x: torch.Tensor) -> None:
-        """Merge the statistics of a batch of indices ``[..., 1]``."""
-        counts = torch.bincount(x.reshape(-1), minlength=self.n).to(self.mean.dtype)
-        b_mean = counts / x.numel()
-        self._merge(b_mean, b_mean * (1 - b_mean), x.numel())
-
-    def forward(self, x: torch.Tensor) -> OneHot:
-        inv = torch.rsqrt(self.var + self.eps)
-        off = (-self.mean * inv).clamp(-self.clip, self.clip)
-        on = ((1 - self.mean) * inv).clamp(-self.clip, self.clip)
-        index = x[..., 0]
-        return OneHot(index, off, (on - off)[index])
-
-
-class OneHotLinear(nn.Linear):
-    """``nn.Linear`` over ``in_features`` states that also takes them as indices or :class:`OneHot`.
-
-    Weights, initialisation and state dict are those of the dense layer, and the output is
-    the dense layer's on the one-hot vector; an index costs a row lookup, not an
-    ``in_features``-wide product. Float input is read as dense vectors.
-    """
-
-    def forward(self, x: torch.Tensor | OneHot) -> torch.Tensor:
-        if isinstance(x, torch.Tensor):
-            if x.is_floating_point():
-                return super().forward(x)
-            x = OneHot(x[..., 0])
-        out = self.weight.t()[x.index]
-        if x.gain is not None:
-            out = out * x.gain.unsqueeze(-1)
-        base = self.bias if x.off is None else nn.functional.linear(x.off, self.weight, self.bias)
-        return out + base
-
-
-def dense_observation(obs: torch.Tensor, categories: int) -> torch.Tensor:
-    """The float32 policy input of a task's ``observation``: the one-hot of an index observation
-    (``categories > 0``, ``obs`` int64 ``[..., 1]``), else ``obs`` itself.
-
-    For modules that need the dense vector (concatenations, plain MLPs).
-    """
-    if not categories:
-        return obs
-    return nn.functional.one_hot(obs[..., 0], categories).to(torch.float32)
-
-
-class DenseObservation(nn.Module):
-    """:func:`dense_observation` as a module (the first layer of a plain MLP on an index observation)."""
-
-    def __init__(self, categories: int):
-        super().__init__()
-        self.categories = categories
-
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return dense_observation(obs, self.categories)
+from revolverl.rl.norm import (
+    OneHot,
+    OneHotLinear,
+    OneHotNorm,
+    RunningNorm,
+    merge_moments,
+    normalize,
+    one_hot_linear,
+    one_hot_moments,
+    one_hot_normalize,
+)
 
 
 def _mlp(
@@ -177,16 +67,10 @@ class ActorCritic:
     low: torch.Tensor | None = None
     high: torch.Tensor | None = None
 
-    def dist_normalized(self, z: torch.Tensor) -> torch.distributions.Distribution:
-        """The action distribution at a normalised observation, exactly as the actor builds it."""
-        if self.discrete:
-            return torch.distributions.Categorical(logits=self.policy_body(z))
-        loc, scale = self.policy_body(z)
-        return TanhNormal(loc, scale, low=self.low, high=self.high)
-
     def dist(self, obs: torch.Tensor) -> torch.distributions.Distribution:
-        """The action distribution at a raw observation."""
-        return self.dist_normalized(self.norm(obs))
+        """The action distribution at a raw observation, as the actor builds it."""
+        out = self.policy_body(self.norm(obs))
+        return action_dist(self.discrete, *((out, None) if self.discrete else out), self.low, self.high)
 
     def parameters(self) -> list[nn.Parameter]:
         """Trainable parameters of actor and critic, each once."""
@@ -202,37 +86,182 @@ class ActorCritic:
             getattr(self, k).load_state_dict(v)
 
     def collector_policy(self) -> CollectorPolicy:
-        """A lean policy for collectors, equivalent to :attr:`actor` (see :class:`CollectorPolicy`)."""
-        return CollectorPolicy(self)
+        """The policy that acts in envs (what evaluation runs): :class:`CollectorPolicy` of these weights."""
+        return CollectorPolicy(BatchedActorCritic([self], next(self.policy_body.parameters()).device))
+
+
+def action_dist(
+    discrete: int, out: torch.Tensor, scale: torch.Tensor | None, low: torch.Tensor | None, high: torch.Tensor | None
+) -> torch.distributions.Distribution:
+    """The action distribution of a policy output: Categorical logits (``discrete``) or TanhNormal ``(loc, scale)``."""
+    if discrete:
+        return torch.distributions.Categorical(logits=out, validate_args=False)
+    return TanhNormal(out, scale, low=low, high=high)
+
+
+def _linears(module: nn.Module) -> list[nn.Linear]:
+    return [m for m in module.modules() if isinstance(m, nn.Linear)]
+
+
+class BatchedActorCritic:
+    """K actor-critics as stacked tensors (the trainable ones are leaves with ``requires_grad``).
+
+    Args:
+        acs: the K learners' modules, as ``make_actor_critic`` built them; their weights are copied.
+        device: where the stacked tensors live.
+
+    Examples:
+        >>> import torch
+        >>> from torchrl.data import Categorical
+        >>> from revolverl.rl.networks import make_actor_critic
+        >>> acs = [make_actor_critic(4, Categorical(2, shape=(3,)), 2) for _ in range(5)]
+        >>> net = BatchedActorCritic(acs, torch.device("cpu"))
+        >>> net.dist(net.norm(torch.randn(5, 3, 4))).sample().shape  # [K, N]
+        torch.Size([5, 3])
+    """
+
+    def __init__(self, acs: list[ActorCritic], device: torch.device | str = "cpu"):
+        ac0, device = acs[0], torch.device(device)
+        self.k, self.discrete = len(acs), ac0.discrete
+        self.act = torch.tanh if any(isinstance(m, nn.Tanh) for m in ac0.value_body.modules()) else torch.relu
+
+        def stack(tensors: list[torch.Tensor]) -> torch.Tensor:
+            return torch.stack([t.detach() for t in tensors]).to(device).requires_grad_(True)
+
+        def layers(bodies: list[nn.Module]) -> list[tuple[torch.Tensor, torch.Tensor]]:
+            per = [_linears(b) for b in bodies]
+            return [
+                (stack([p[i].weight for p in per]), stack([p[i].bias.unsqueeze(0) for p in per]))
+                for i in range(len(per[0]))
+            ]
+
+        self.policy = layers([ac.policy_body for ac in acs])
+        self.value = layers([ac.value_body for ac in acs])
+        # continuous: the state-independent log-scale of AddStateIndependentNormalScale
+        self.log_scale = None if self.discrete else stack([ac.policy_body[1].state_independent_scale for ac in acs])
+        self.low = None if ac0.low is None else ac0.low.to(device)
+        self.high = None if ac0.high is None else ac0.high.to(device)
+        self.normalize_obs = isinstance(ac0.norm, RunningNorm)
+        first = _linears(ac0.policy_body)[0]
+        # an index observation (OneHotLinear first layers): the norm's output is a sparse OneHot
+        self.categories = first.in_features if isinstance(first, OneHotLinear) else 0
+        if self.normalize_obs:
+            self.mean = torch.stack([ac.norm.mean for ac in acs]).unsqueeze(1).to(device)  # [K, 1, D]
+            self.var = torch.stack([ac.norm.var for ac in acs]).unsqueeze(1).to(device)
+            self.count = torch.stack([ac.norm.count for ac in acs]).reshape(-1, 1, 1).to(device)
+            self.clip, self.eps = ac0.norm.clip, ac0.norm.eps
+
+    def parameters(self) -> list[torch.Tensor]:
+        """The stacked trainable tensors, each with a leading K dim."""
+        out = [t for layer in self.policy + self.value for t in layer]
+        return out + ([self.log_scale] if self.log_scale is not None else [])
+
+    def norm(self, obs: torch.Tensor) -> torch.Tensor | OneHot:
+        """``[K, N, D]`` raw to normalised observations, each learner with its own statistics.
+
+        An index observation (``[K, N, 1]``) gives a :class:`~revolverl.rl.networks.OneHot`.
+        """
+        if self.categories:
+            if not self.normalize_obs:
+                return OneHot(obs[..., 0])
+            return one_hot_normalize(obs[..., 0], self.mean, self.var, self.clip, self.eps)
+        if not self.normalize_obs:
+            return obs
+        return normalize(obs, self.mean, self.var, self.clip, self.eps)
+
+    @torch.no_grad()
+    def update_norm(self, obs: torch.Tensor) -> None:
+        """Merge each learner's batch ``[K, N, D]`` into its statistics (as :meth:`RunningNorm.update`)."""
+        if not self.normalize_obs:
+            return
+        if self.categories:
+            b_mean, b_var = one_hot_moments(obs[..., 0], self.categories, self.mean.dtype)
+        else:
+            x = obs.to(self.mean.dtype)
+            b_mean, b_var = x.mean(1, keepdim=True), x.var(1, unbiased=False, keepdim=True)
+        self.mean, self.var, self.count = merge_moments(self.mean, self.var, self.count, b_mean, b_var, obs.shape[1])
+
+    def _mlp(self, z: torch.Tensor | OneHot, layers: list[tuple[torch.Tensor, torch.Tensor]]) -> torch.Tensor:
+        for i, (w, b) in enumerate(layers):
+            wt = w.transpose(1, 2)
+            z = one_hot_linear(z, wt, b) if isinstance(z, OneHot) else torch.baddbmm(b, z, wt)
+            if i < len(layers) - 1:
+                z = self.act(z)
+        return z
+
+    def values(self, z: torch.Tensor | OneHot) -> torch.Tensor:
+        """``[K, N, 1]`` values at normalised observations."""
+        return self._mlp(z, self.value)
+
+    def dist(self, z: torch.Tensor | OneHot) -> torch.distributions.Distribution:
+        """The K learners' action distributions at normalised observations, batch ``[K, N]``."""
+        out = self._mlp(z, self.policy)
+        scale = None if self.discrete else self.log_scale.unsqueeze(1).expand_as(out).exp().clamp_min(1e-4)
+        return action_dist(self.discrete, out, scale, self.low, self.high)
+
+    @torch.no_grad()
+    def write_into(self, k: int, ac: ActorCritic) -> ActorCritic:
+        """Copy learner ``k``'s weights and statistics into ``ac`` (a module of the same shape); return it."""
+        for layers, body in ((self.policy, ac.policy_body), (self.value, ac.value_body)):
+            for (w, b), lin in zip(layers, _linears(body), strict=True):
+                lin.weight.copy_(w[k])
+                lin.bias.copy_(b[k, 0])
+        if self.log_scale is not None:
+            ac.policy_body[1].state_independent_scale.copy_(self.log_scale[k])
+        if self.normalize_obs:
+            ac.norm.mean.copy_(self.mean[k, 0])
+            ac.norm.var.copy_(self.var[k, 0])
+            ac.norm.count.copy_(self.count[k, 0, 0])
+        return ac
+
+    @torch.no_grad()
+    def read_from(self, k: int, ac: ActorCritic) -> None:
+        """Copy ``ac``'s weights and statistics into learner ``k`` (the inverse of :meth:`write_into`)."""
+        for layers, body in ((self.policy, ac.policy_body), (self.value, ac.value_body)):
+            for (w, b), lin in zip(layers, _linears(body), strict=True):
+                w[k].copy_(lin.weight)
+                b[k, 0].copy_(lin.bias)
+        if self.log_scale is not None:
+            self.log_scale[k].copy_(ac.policy_body[1].state_independent_scale)
+        if self.normalize_obs:
+            self.mean[k, 0].copy_(ac.norm.mean)
+            self.var[k, 0].copy_(ac.norm.var)
+            self.count[k, 0, 0].copy_(ac.norm.count)
 
 
 class CollectorPolicy(TensorDictModuleBase):
-    """Writes ``action`` and ``action_log_prob`` from ``observation``, as the ``ProbabilisticActor`` does.
+    """Writes ``action`` and ``action_log_prob`` from ``observation`` with learner 0 of a :class:`BatchedActorCritic`.
 
-    It builds the same distribution without the TensorDict round trips of the
-    probabilistic module (about a millisecond per call on CPU). Actions are
-    sampled under ``ExplorationType.RANDOM`` and deterministic otherwise, as the
-    actor's default.
+    The distribution of the ``ProbabilisticActor`` of :class:`ActorCritic`, computed by the
+    kernels that train it (a single run is K = 1), without the probabilistic module's
+    TensorDict round trips (about a millisecond per call on CPU). Actions are sampled under
+    ``ExplorationType.RANDOM`` and deterministic otherwise, as the actor's default.
+
+    Args:
+        net: the networks (``net.k == 1``); the policy reads them live, as they train.
     """
 
-    def __init__(self, ac: ActorCritic):
+    def __init__(self, net: BatchedActorCritic):
         super().__init__()
-        self.ac = ac
-        self.modules_ = nn.ModuleList([ac.norm, ac.policy_body])
+        if net.k != 1:
+            raise ValueError(f"a collector policy acts for one learner; got {net.k}")
+        self.net = net
         self.in_keys = ["observation"]
         self.out_keys = ["action", "action_log_prob"]
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         with torch.no_grad():
-            dist = self.ac.dist(tensordict.get("observation"))
+            obs = tensordict.get("observation")
+            lead = obs.shape[:-1]
+            dist = self.net.dist(self.net.norm(obs.reshape(1, -1, obs.shape[-1])))
             if interaction_type() == InteractionType.RANDOM:
                 action = dist.sample()
-            elif self.ac.discrete:
+            elif self.net.discrete:
                 action = dist.mode
             else:
                 action = dist.deterministic_sample
-            tensordict.set("action", action)
-            tensordict.set("action_log_prob", dist.log_prob(action))
+            tensordict.set("action", action.reshape(*lead, *action.shape[2:]))
+            tensordict.set("action_log_prob", dist.log_prob(action).reshape(lead))
         return tensordict
 
 

@@ -2,15 +2,16 @@
 
 A single PPO run on a small MLP spends most of its time in Python overhead (module
 calls, TensorDict traffic, one optimiser step per minibatch), not arithmetic. Here K
-learners share that overhead: their networks and update are batched
-(:mod:`revolverl.rl.batched_ppo`); one batched env of ``K * num_envs`` sub-envs is stepped
+learners share that overhead: their networks and update are the PPO core's
+(:mod:`revolverl.rl.core`, of which a single run is K = 1); one batched env of ``K * num_envs`` sub-envs is stepped
 once per step, learner ``k`` acting on (and rewarded by its own program on) the slice
 ``[k * num_envs, (k + 1) * num_envs)``. The initial weights are those of single runs
 (made by ``make_actor_critic`` after seeding with the learner's seed).
 
 What is not per learner: the randomness (one torch stream for all actions and
 permutations, one env seed for all sub-envs), so a learner's run is a run of the same
-distribution as a single one, not the same bits.
+distribution as a single one, not the same bits. A population of one is a single run, bit for
+bit: its stream goes on from the learner's initialisation, as :class:`~revolverl.rl.PPOLearner`'s.
 
 Successive halving trains a prefix of the budget (:func:`train_population_until`) and
 goes on later from each learner's checkpoint, in whatever population its survivors form.
@@ -19,7 +20,6 @@ goes on later from each learner's checkpoint, in whatever population its survivo
 from __future__ import annotations
 
 import copy
-import dataclasses
 import math
 import time
 from typing import Any
@@ -31,9 +31,10 @@ from tensordict import TensorDict
 from revolverl.envs.make import env_class, parse_reward
 from revolverl.envs.transforms import RewardSpec
 from revolverl.gp.program import RewardProgram
-from revolverl.rl.batched_ppo import BatchedActorCritic, _gae, _Update
-from revolverl.rl.networks import ActorCritic, make_actor_critic
-from revolverl.rl.ppo import PPOConfig, TrainResult
+from revolverl.rl.core import PPOCore
+from revolverl.rl.networks import ActorCritic, BatchedActorCritic, make_actor_critic
+from revolverl.rl.ppo import PPOConfig
+from revolverl.rl.record import TrainResult, episode_returns, record_population
 from revolverl.tasks.base import Task, aggregate
 
 __all__ = ["BatchedActorCritic", "PopulationEnv", "init_learners", "train_population", "train_population_until"]
@@ -222,14 +223,15 @@ def _train(
     for ac, ck in zip(acs, resume or [], strict=False):
         ac.load_state_dict(ck["model"])
     net = BatchedActorCritic(acs, dev)
-    update = _Update(net, cfg)
+    steps, iterations = cfg.frames_per_batch // e, math.ceil(cfg.frames / cfg.frames_per_batch)
+    core = PPOCore(net, cfg)
     if resume:
-        _load_moments(update.optim, [ck["optim"] for ck in resume])
-    torch.manual_seed(stream)
+        core.load_moments([ck["optim"] for ck in resume])
+    if k > 1 or start > 0:  # one learner from scratch goes on from its initialisation, as a single run
+        torch.manual_seed(stream)
     results = (
         [TrainResult(**copy.deepcopy(ck["result"])) for ck in resume] if resume else [TrainResult() for _ in specs]
     )
-    steps, iterations = cfg.frames_per_batch // e, math.ceil(cfg.frames / cfg.frames_per_batch)
     stop = iterations if until is None else min(iterations, math.ceil(until / cfg.frames_per_batch))
     running = torch.zeros(k, e, dtype=torch.float64, device=dev)  # program return of each sub-env's episode
     obs = env.reset()
@@ -246,34 +248,10 @@ def _train(
                 r = spec.program(vals, batch_shape=(e, steps)).to(dev, torch.float32)
             rewards.append(r)
         reward, done = torch.stack(rewards), batch["done"]  # [K, E, T]
-        ret = torch.empty_like(reward, dtype=torch.float64)  # program returns, final at done
-        for t in range(steps):
-            running = running + reward[..., t].to(torch.float64)
-            ret[..., t] = running
-            running = running.masked_fill(done[..., t], 0.0)
-        # record finished episodes and the curve, per learner (one host copy for all)
-        host = [x.cpu().numpy() for x in (done, batch["fitness"], batch["original_return"], ret)]
-        for j, res in enumerate(results):
-            ep = [x[j][host[0][j]] for x in host[1:]]  # env-major, as a collector's [E, T] batch
-            res.frames += e * steps
-            res.train_fitness += ep[0].tolist()
-            res.train_original_returns += ep[1].tolist()
-            res.train_returns += ep[2].tolist()
-            res.curve.append((res.frames, *(float(v.mean()) if v.size else float("nan") for v in ep)))
-        # GAE and the update
-        if cfg.anneal_lr:
-            update.set_lr(cfg.lr * (1.0 - it / iterations))
-        n = e * steps
-        flat_obs = batch["obs"].reshape(k, n, -1)
-        with torch.no_grad():
-            z = net.norm(flat_obs)
-            value = net.values(z).reshape(k, e, steps)
-            next_value = net.values(net.norm(batch["next_obs"].reshape(k, n, -1))).reshape(k, e, steps)
-            adv, target = _gae(cfg.gamma, cfg.lmbda, value, next_value, reward, done, batch["terminated"])
-        act = batch["action"]
-        update(z, act.reshape(k, n, *act.shape[3:]), batch["log_prob"].reshape(k, n), adv.reshape(k, n),
-               target.reshape(k, n))  # fmt: skip
-        net.update_norm(flat_obs)  # after the update: one iteration sees one normalisation
+        ret, running = episode_returns(reward, done, running)
+        record_population(results, done, batch["fitness"], batch["original_return"], ret)
+        core.learn(it / iterations, batch["obs"], batch["action"], batch["log_prob"], batch["next_obs"], reward, done,
+                   batch["terminated"])  # fmt: skip
     env.close()
     wall = (time.perf_counter() - t0) / k
     checkpoints = []
@@ -281,10 +259,8 @@ def _train(
         res.model = net.write_into(j, acs[j])
         res.wall_time += wall
         if until is not None:
-            record = copy.deepcopy({f.name: getattr(res, f.name) for f in dataclasses.fields(res) if f.name != "model"})
-            moments = _moments(update.optim, j)
-            checkpoints.append({"model": copy.deepcopy(res.model.state_dict()), "optim": moments,
-                                "iteration": max(start, stop), "result": record})  # fmt: skip
+            checkpoints.append({"model": copy.deepcopy(res.model.state_dict()), "optim": core.moments(j),
+                                "iteration": max(start, stop), "result": res.state()})  # fmt: skip
     return results, checkpoints
 
 
@@ -298,33 +274,6 @@ def _resume_iteration(resume: list[dict[str, Any]] | None, k: int) -> int:
     if len(its) != 1:
         raise ValueError(f"resume checkpoints stand at iterations {its}; a population goes on from one")
     return its[0]
-
-
-def _moments(optim: torch.optim.Adam, j: int) -> dict[str, Any]:
-    """Learner ``j``'s Adam state (its slices of the stacked moments, the shared step count)."""
-    params = optim.param_groups[0]["params"]
-    states = [optim.state.get(p, {}) for p in params]
-    if not states or not states[0]:  # no step taken yet
-        return {"step": 0.0, "exp_avg": None, "exp_avg_sq": None}
-    return {
-        "step": float(states[0]["step"]),
-        "exp_avg": [s["exp_avg"][j].detach().cpu().clone() for s in states],
-        "exp_avg_sq": [s["exp_avg_sq"][j].detach().cpu().clone() for s in states],
-    }
-
-
-def _load_moments(optim: torch.optim.Adam, moments: list[dict[str, Any]]) -> None:
-    """Stack the learners' Adam states (:func:`_moments`) into ``optim``'s."""
-    if moments[0]["exp_avg"] is None:
-        return
-    state = optim.state_dict()
-    for i in range(len(optim.param_groups[0]["params"])):
-        state["state"][i] = {
-            "step": torch.tensor(moments[0]["step"]),
-            "exp_avg": torch.stack([m["exp_avg"][i] for m in moments]),
-            "exp_avg_sq": torch.stack([m["exp_avg_sq"][i] for m in moments]),
-        }
-    optim.load_state_dict(state)  # casts and moves the state to the parameters' dtype and device
 
 
 @torch.no_grad()

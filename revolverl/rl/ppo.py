@@ -1,4 +1,4 @@
-"""PPO on TorchRL: collector, GAE, ClipPPOLoss; F_train and the learning curve recorded along the way."""
+"""PPO on TorchRL's collector: one learner (K = 1) of the PPO core, F_train and the curve recorded on the way."""
 
 from __future__ import annotations
 
@@ -6,20 +6,19 @@ import copy
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import torch
 from tensordict import TensorDictBase
 from torchrl.collectors import Collector
-from torchrl.objectives import ClipPPOLoss
-from torchrl.objectives.value import GAE
 
 from revolverl.envs.make import make_env
 from revolverl.envs.transforms import RewardSpec
-from revolverl.rl.loss import FusedPPOLoss
-from revolverl.rl.networks import ActorCritic, RunningNorm, make_actor_critic, take_rows
+from revolverl.rl.core import PPOCore
+from revolverl.rl.networks import BatchedActorCritic, CollectorPolicy, make_actor_critic
+from revolverl.rl.record import TrainResult, episode_returns, seed_run
 from revolverl.tasks.base import Task
 
 
@@ -41,8 +40,6 @@ class PPOConfig:
         eval_episodes: episodes of the trained policy (deterministic) for F_post.
         threads: torch intra-op threads (1: small MLPs gain nothing from more, and several
             runs side by side would oversubscribe the cores); 0 leaves torch's default.
-        loss: ``fused`` (:class:`~revolverl.rl.loss.FusedPPOLoss`, same math, less overhead)
-            or ``torchrl`` (``ClipPPOLoss``).
     """
 
     frames: int = 1_000_000
@@ -64,7 +61,6 @@ class PPOConfig:
     hidden: tuple[int, ...] = (64, 64)
     activation: str = "tanh"
     eval_episodes: int = 10
-    loss: str = "fused"
     threads: int = 1
     device: str = "cpu"
 
@@ -86,67 +82,11 @@ class PPOConfig:
             raise ValueError(
                 f"algo.{k}={getattr(self, k)!r} is invalid: must be positive (minibatch <= frames_per_batch)"
             )
-        if self.loss not in ("fused", "torchrl"):
-            raise ValueError(f"algo.loss={self.loss!r}; accepted: ['fused', 'torchrl']")
         if self.frames_per_batch % (self.num_envs * self.num_workers):
             raise ValueError(
                 f"algo.frames_per_batch={self.frames_per_batch} must be a multiple of "
                 f"num_envs * num_workers = {self.num_envs * self.num_workers}"
             )
-
-
-@dataclass
-class TrainResult:
-    """What one PPO run gives back.
-
-    Attributes:
-        train_fitness: M of every episode finished during training, in order.
-        train_original_returns, train_returns: their original and trained-on returns.
-        curve: rows (frames, mean M, mean original return, mean program return) per iteration.
-        frames: frames collected; wall_time: seconds.
-        model: the trained actor-critic.
-    """
-
-    train_fitness: list[float] = field(default_factory=list)
-    train_original_returns: list[float] = field(default_factory=list)
-    train_returns: list[float] = field(default_factory=list)
-    curve: list[tuple[int, float, float, float]] = field(default_factory=list)
-    frames: int = 0
-    wall_time: float = 0.0
-    model: ActorCritic | None = None
-
-    def record(self, batch: TensorDictBase) -> dict[str, torch.Tensor]:
-        """Count a collected batch's frames and keep its finished episodes; returns those episodes."""
-        self.frames += batch.numel()
-        ep = finished_episodes(batch)
-        self.train_fitness += ep["fitness"].tolist()
-        self.train_original_returns += ep["original_return"].tolist()
-        self.train_returns += ep["return"].tolist()
-        return ep
-
-    @property
-    def F_train(self) -> float:
-        """Mean M over all episodes finished during training (NaN if none finished)."""
-        return float(np.mean(self.train_fitness)) if self.train_fitness else float("nan")
-
-
-def finished_episodes(batch: TensorDictBase) -> dict[str, torch.Tensor]:
-    """M, original return and trained-on return of the episodes that end in ``batch``."""
-    nxt = batch.get("next")
-    done = nxt.get("done").squeeze(-1)
-    return {
-        "fitness": nxt.get("episode_fitness").squeeze(-1)[done],
-        "original_return": nxt.get("episode_original_return").squeeze(-1)[done],
-        "return": nxt.get("episode_return").squeeze(-1)[done],
-    }
-
-
-def seed_run(threads: int, seed: int) -> None:
-    """Set torch's thread count (``threads > 0``) and seed torch and numpy for one training run."""
-    if threads > 0:
-        torch.set_num_threads(threads)
-    torch.manual_seed(seed)
-    np.random.seed(seed % 2**32)
 
 
 class PPOLearner:
@@ -189,13 +129,14 @@ class PPOLearner:
             cfg.normalize_obs,
             task.obs_categories,
         )
-        self.update = PPOUpdate(self.ac, cfg)
-        self.gae = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=self.ac.critic, average_gae=False)
         self.iterations = math.ceil(cfg.frames / cfg.frames_per_batch)
         self.iteration = 0
+        # the learner trains as K = 1 of the PPO core; self.ac follows it after every iteration
+        self.net = BatchedActorCritic([self.ac], cfg.device)
+        self.core = PPOCore(self.net, cfg)
         self.collector = Collector(
             self.env,
-            self.ac.collector_policy(),
+            CollectorPolicy(self.net),
             device=cfg.device,
             frames_per_batch=cfg.frames_per_batch,
             total_frames=-1,  # endless: run() decides how many batches to take
@@ -231,16 +172,9 @@ class PPOLearner:
             if self.reward_hook is not None:
                 self.reward_hook(batch)
                 self._episode_returns(batch)
-            ep = self.result.record(batch)
-            mean = [float(v.mean()) if v.numel() else float("nan") for v in ep.values()]
-            self.result.curve.append((self.result.frames, *mean))
-            if cfg.anneal_lr:
-                self.update.set_lr(cfg.lr * (1.0 - self.iteration / self.iterations))
-            with torch.no_grad():
-                self.gae(batch)
-            self.update(batch.reshape(-1))
-            if isinstance(self.ac.norm, RunningNorm):  # after the update: one iteration sees one normalisation
-                self.ac.norm.update(batch.get("observation"))
+            self.result.record(batch)
+            self.core.learn_batch(self.iteration / self.iterations, batch)
+            self.net.write_into(0, self.ac)
             self.iteration += 1
             if progress is not None:
                 progress(self.result.frames, self.iterations * cfg.frames_per_batch)
@@ -249,40 +183,36 @@ class PPOLearner:
 
     def _episode_returns(self, batch: TensorDictBase) -> None:
         # the env summed its own reward; after a hook, the return is that of the rewritten one
-        reward = batch.get(("next", "reward")).to(torch.float64)
-        done = batch.get(("next", "done"))
+        reward = batch.get(("next", "reward"))
         steps = reward.shape[batch.ndim - 1]
-        r, d = reward.reshape(-1, steps), done.reshape(-1, steps)
+        r = reward.reshape(1, -1, steps)
+        d = batch.get(("next", "done")).reshape(r.shape)
         if self._running_return is None:
-            self._running_return = torch.zeros(r.shape[0], dtype=torch.float64, device=r.device)
-        out, acc = torch.empty_like(r), self._running_return
-        for t in range(steps):
-            acc = acc + r[:, t]
-            out[:, t] = acc
-            acc = acc.masked_fill(d[:, t], 0.0)
-        self._running_return = acc
+            self._running_return = torch.zeros(r.shape[:2], dtype=torch.float64, device=r.device)
+        out, self._running_return = episode_returns(r, d, self._running_return)
         batch.set(("next", "episode_return"), out.reshape(reward.shape))
 
     def state_dict(self) -> dict[str, Any]:
         """Copies of the model's and the optimiser's state (what :meth:`load_state_dict` takes)."""
-        return copy.deepcopy({"model": self.ac.state_dict(), "optim": self.update.optim.state_dict()})
+        return copy.deepcopy({"model": self.ac.state_dict(), "optim": self.core.moments(0)})
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Take over another learner's policy, critic, normalisation and optimiser state."""
         self.ac.load_state_dict(state["model"])
-        self.update.optim.load_state_dict(copy.deepcopy(state["optim"]))
+        self.net.read_from(0, self.ac)
+        self.core.load_moments([copy.deepcopy(state["optim"])])
 
     def checkpoint(self) -> dict[str, Any]:
         """Everything :meth:`restore` needs to go on training in another learner (or process).
 
         The learner's own state (model, optimiser, position in the schedule, the record so
-        far, the random state); not the envs': a restored learner starts new episodes, so the
-        episodes running at the checkpoint are not counted and the run is statistically, not
-        exactly, the one :meth:`run` would have gone on with.
+        far, the random state), in the format of a population learner's checkpoint; not the
+        envs': a restored learner starts new episodes, so the episodes running at the
+        checkpoint are not counted and the run is statistically, not exactly, the one
+        :meth:`run` would have gone on with.
         """
-        record = copy.deepcopy({k: v for k, v in vars(self.result).items() if k != "model"})
         rng = {"torch": torch.get_rng_state(), "numpy": np.random.get_state()}
-        return {**self.state_dict(), "iteration": self.iteration, "result": record, "rng": rng}
+        return {**self.state_dict(), "iteration": self.iteration, "result": self.result.state(), "rng": rng}
 
     def restore(self, checkpoint: dict[str, Any]) -> None:
         """Continue from :meth:`checkpoint` of a learner with the same task, reward and settings."""
@@ -319,59 +249,3 @@ def train(
         return learner.run(progress=progress)
     finally:
         learner.close()
-
-
-class PPOUpdate:
-    """Epochs of minibatch Adam steps on one batch, with the fused or the TorchRL loss.
-
-    Called with a flat batch holding ``observation``, ``action``, ``action_log_prob``,
-    ``advantage`` and ``value_target`` (the fused loss), as GAE leaves it. Shaping
-    agents (ReLara, ROSA) reuse it for their own actor-critic.
-    """
-
-    def __init__(self, ac: ActorCritic, cfg: PPOConfig):
-        self.cfg, self.ac = cfg, ac
-        if cfg.loss == "torchrl":
-            self.loss = ClipPPOLoss(
-                ac.actor,
-                ac.critic,
-                clip_epsilon=cfg.clip_epsilon,
-                entropy_bonus=cfg.entropy_coeff > 0,
-                entropy_coeff=cfg.entropy_coeff,
-                critic_coeff=cfg.critic_coeff,
-                loss_critic_type="l2",
-                normalize_advantage=cfg.normalize_advantage,
-            )
-            self.params = list(self.loss.parameters())
-        else:
-            self.loss = FusedPPOLoss(ac, cfg.clip_epsilon, cfg.entropy_coeff, cfg.critic_coeff, cfg.normalize_advantage)
-            self.params = ac.parameters()
-        self.optim = torch.optim.Adam(self.params, lr=cfg.lr, eps=1e-5, fused=True)
-
-    def set_lr(self, lr: float) -> None:
-        for group in self.optim.param_groups:
-            group["lr"] = lr
-
-    def step(self, terms: dict[str, torch.Tensor]) -> None:
-        total = sum(v for k, v in terms.items() if k.startswith("loss_"))
-        self.optim.zero_grad(set_to_none=True)
-        total.backward()
-        torch.nn.utils.clip_grad_norm_(self.params, self.cfg.max_grad_norm)
-        self.optim.step()
-
-    def __call__(self, data: TensorDictBase) -> None:
-        cfg, n = self.cfg, data.shape[0]
-        if cfg.loss == "fused":
-            keys = ("observation", "action", "action_log_prob", "advantage", "value_target")
-            tensors = [data.get(k) for k in keys]
-            with torch.no_grad():
-                tensors[0] = self.ac.norm(tensors[0])  # fixed within an iteration: normalise once
-        size = min(cfg.minibatch_size, n)  # a batch smaller than a minibatch (a shaper's subset) is one
-        for _ in range(cfg.epochs):
-            perm = torch.randperm(n)
-            for start in range(0, n - size + 1, size):
-                idx = perm[start : start + size]
-                if cfg.loss == "fused":
-                    self.step(self.loss.on_normalized(*(take_rows(t, idx) for t in tensors)))
-                else:
-                    self.step(dict(self.loss(data[idx]).items()))

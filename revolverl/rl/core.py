@@ -1,0 +1,207 @@
+"""The PPO core: K learners as the leading dimension of every tensor; a single run is K = 1.
+
+One set of kernels, called by the collector-driven :class:`~revolverl.rl.ppo.PPOLearner` (K = 1)
+and the population trainer (:mod:`revolverl.rl.population`):
+
+* :class:`~revolverl.rl.networks.BatchedActorCritic`: the K learners' networks as stacked
+  tensors ``[K, out, in]``, applied with ``torch.baddbmm``, with per-learner observation statistics;
+* :class:`PPOCore`: one PPO iteration on a ``[K, E, T]`` batch: the learning-rate schedule,
+  advantages (TorchRL's ``generalized_advantage_estimate``), epochs of minibatch steps of the
+  clipped loss with per-learner advantage standardisation, gradient-norm clipping and Adam
+  moments (one Adam over the stacked tensors is K Adams: it is elementwise), then the
+  observation statistics' update.
+
+The loss is the sum of the learners' losses, so each learner's gradient is its own.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import torch
+from torchrl.objectives.value.functional import generalized_advantage_estimate
+
+from revolverl.rl.networks import BatchedActorCritic
+from revolverl.rl.norm import OneHot
+
+_EPS = torch.finfo(torch.float).resolution  # ClipPPOLoss's advantage standardisation epsilon
+
+
+def advantages(
+    gamma: float,
+    lmbda: float,
+    value: torch.Tensor,
+    next_value: torch.Tensor,
+    reward: torch.Tensor,
+    done: torch.Tensor,
+    terminated: torch.Tensor,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """GAE advantages and value targets of ``[K, E, T]`` rollouts (time last), by TorchRL's function.
+
+    Bootstraps from ``next_value`` unless ``terminated``; traces are cut at ``done``.
+    """
+    adv, target = generalized_advantage_estimate(
+        gamma, lmbda, *(x.unsqueeze(-1) for x in (value, next_value, reward, done, terminated)), time_dim=-2
+    )
+    return adv.squeeze(-1), target.squeeze(-1)
+
+
+class PPOCore:
+    """PPO iterations of K learners at once.
+
+    Args:
+        net: the learners' networks (trained in place).
+        cfg: the PPO settings (a :class:`~revolverl.rl.ppo.PPOConfig`).
+
+    Examples:
+        >>> import torch
+        >>> from torchrl.data import Categorical
+        >>> from revolverl.rl import PPOConfig
+        >>> from revolverl.rl.networks import make_actor_critic
+        >>> net = BatchedActorCritic([make_actor_critic(3, Categorical(2, shape=(4,)), 2) for _ in range(2)])
+        >>> core = PPOCore(net, PPOConfig(frames_per_batch=64, num_envs=4, minibatch_size=16, epochs=1))
+        >>> k, e, t = 2, 4, 16  # learners, envs, steps
+        >>> obs, next_obs = torch.randn(k, e, t, 3), torch.randn(k, e, t, 3)
+        >>> action, log_prob = torch.randint(0, 2, (k, e, t)), torch.full((k, e, t), -0.69)
+        >>> reward, done = torch.randn(k, e, t), torch.zeros(k, e, t, dtype=torch.bool)
+        >>> core.learn(0.0, obs, action, log_prob, next_obs, reward, done, done)
+        >>> float(net.count[0, 0, 0])  # each learner's statistics took its e * t observations
+        64.0
+    """
+
+    def __init__(self, net: BatchedActorCritic, cfg: Any):
+        self.net, self.cfg = net, cfg
+        self.params = net.parameters()
+        self.optim = torch.optim.Adam(self.params, lr=cfg.lr, eps=1e-5, fused=True)
+        self.clip = (math.log1p(-cfg.clip_epsilon), math.log1p(cfg.clip_epsilon))
+
+    def set_lr(self, progress: float) -> None:
+        """The learning rate at ``progress`` (the fraction of the budget done): ``cfg.lr``, linearly
+        annealed to 0 if ``cfg.anneal_lr``."""
+        lr = self.cfg.lr * (1.0 - progress) if self.cfg.anneal_lr else self.cfg.lr
+        for group in self.optim.param_groups:
+            group["lr"] = lr
+
+    def loss(
+        self, z: torch.Tensor | OneHot, action: torch.Tensor, old_log_prob: torch.Tensor, adv: torch.Tensor,
+        target: torch.Tensor,
+    ) -> torch.Tensor:  # fmt: skip
+        """Each learner's PPO loss ``[K]`` on its minibatch (``adv``, ``target``: ``[K, M]``).
+
+        The clipped surrogate, ``critic_coeff`` times the L2 value loss, and the entropy bonus
+        (a one-sample estimate for a TanhNormal, as ``ClipPPOLoss``); a test checks the values
+        and gradients against TorchRL's ``ClipPPOLoss(loss_critic_type="l2")``.
+        """
+        cfg = self.cfg
+        if cfg.normalize_advantage and adv.shape[1] > 1:  # per learner
+            adv = (adv - adv.mean(1, keepdim=True)) / adv.std(1, keepdim=True).clamp_min(_EPS)
+        dist = self.net.dist(z)
+        log_weight = dist.log_prob(action) - old_log_prob
+        gain = torch.minimum(log_weight.exp() * adv, log_weight.clamp(*self.clip).exp() * adv)
+        loss = -gain.mean(1)
+        if cfg.entropy_coeff:
+            entropy = dist.entropy() if self.net.discrete else -dist.log_prob(dist.rsample())
+            loss = loss - cfg.entropy_coeff * entropy.mean(1)
+        value = self.net.values(z).squeeze(-1)
+        return loss + cfg.critic_coeff * (value - target).pow(2).mean(1)
+
+    def step(self, *minibatch: torch.Tensor | OneHot) -> None:
+        """One Adam step of every learner on its minibatch, its gradient norm clipped on its own."""
+        self.optim.zero_grad(set_to_none=True)
+        self.loss(*minibatch).sum().backward()  # learners share no weights: each gets its own gradient
+        with torch.no_grad():  # clip_grad_norm_ per learner
+            grads = [p.grad for p in self.params]
+            norm = torch.stack([g.reshape(g.shape[0], -1).pow(2).sum(1) for g in grads]).sum(0).sqrt()
+            coef = (self.cfg.max_grad_norm / (norm + 1e-6)).clamp(max=1.0)
+            for g in grads:
+                g.mul_(coef.reshape(-1, *([1] * (g.ndim - 1))))
+        self.optim.step()
+
+    def advantages(
+        self, obs: torch.Tensor, next_obs: torch.Tensor, reward: torch.Tensor, done: torch.Tensor,
+        terminated: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor]:  # fmt: skip
+        """:func:`advantages` of ``[K, E, T]`` rollouts with the values of the current networks."""
+        k, e, t = reward.shape
+        net = self.net
+        with torch.no_grad():
+            value = net.values(net.norm(obs.reshape(k, e * t, *obs.shape[3:]))).reshape(k, e, t)
+            next_value = net.values(net.norm(next_obs.reshape(k, e * t, *obs.shape[3:]))).reshape(k, e, t)
+            return advantages(self.cfg.gamma, self.cfg.lmbda, value, next_value, reward, done, terminated)
+
+    def update(
+        self, obs: torch.Tensor, action: torch.Tensor, logp: torch.Tensor, adv: torch.Tensor, target: torch.Tensor
+    ) -> None:
+        """Epochs of minibatch steps on flat per-learner batches ``[K, N, ...]`` (raw observations).
+
+        The observations are normalised once (the statistics are fixed within an iteration). A
+        batch smaller than a minibatch is taken as one minibatch.
+        """
+        with torch.no_grad():
+            z = self.net.norm(obs)
+        cfg, (k, n) = self.cfg, logp.shape
+        m = min(cfg.minibatch_size, n)
+        flat = [z] if isinstance(z, torch.Tensor) else [z.index] + ([] if z.gain is None else [z.gain])
+        data = [t.reshape(k * n, *t.shape[2:]) for t in (*flat, action, logp, adv, target)]
+        offset = (torch.arange(k, device=logp.device) * n).unsqueeze(1)
+        for _ in range(cfg.epochs):
+            perm = torch.rand(k, n, device=logp.device).argsort(1) + offset  # one permutation per learner
+            for start in range(0, n - m + 1, m):
+                idx = perm[:, start : start + m].reshape(-1)
+                mb = [t[idx].reshape(k, m, *t.shape[1:]) for t in data]
+                if not isinstance(z, torch.Tensor):  # OneHot: minibatch its index (and gain), share off
+                    mb[: len(flat)] = [OneHot(mb[0], z.off, mb[1] if z.gain is not None else None)]
+                self.step(*mb)
+
+    def learn(
+        self, progress: float, obs: torch.Tensor, action: torch.Tensor, log_prob: torch.Tensor,
+        next_obs: torch.Tensor, reward: torch.Tensor, done: torch.Tensor, terminated: torch.Tensor,
+    ) -> None:  # fmt: skip
+        """One PPO iteration on ``[K, E, T, ...]`` rollouts (``reward``, ``done``, ``terminated``: ``[K, E, T]``).
+
+        The learning rate at ``progress``, advantages, the update, then the observation
+        statistics (after the update: one iteration sees one normalisation).
+        """
+        self.set_lr(progress)
+        adv, target = self.advantages(obs, next_obs, reward, done, terminated)
+        k, n = reward.shape[0], reward[0].numel()
+        flat_obs = obs.reshape(k, n, *obs.shape[3:])
+        self.update(flat_obs, action.reshape(k, n, *action.shape[3:]), log_prob.reshape(k, n), adv.reshape(k, n),
+                    target.reshape(k, n))  # fmt: skip
+        self.net.update_norm(flat_obs)
+
+    def learn_batch(self, progress: float, batch: Any) -> None:
+        """:meth:`learn` for one learner (K = 1) on a collector-style batch (TorchRL keys, time the last dim)."""
+        batch = batch.reshape(-1, batch.shape[-1])  # [E, T] (or [W, E, T] with worker processes)
+        nxt = batch.get("next")
+        per_step = [nxt.get(key).squeeze(-1) for key in ("reward", "done", "terminated")]
+        self.learn(
+            progress, batch.get("observation")[None], batch.get("action")[None], batch.get("action_log_prob")[None],
+            nxt.get("observation")[None], *(x[None] for x in per_step),
+        )  # fmt: skip
+
+    def moments(self, j: int) -> dict[str, Any]:
+        """Learner ``j``'s Adam state (its slices of the stacked moments, the shared step count)."""
+        states = [self.optim.state.get(p, {}) for p in self.params]
+        if not states or not states[0]:  # no step taken yet
+            return {"step": 0.0, "exp_avg": None, "exp_avg_sq": None}
+        return {
+            "step": float(states[0]["step"]),
+            "exp_avg": [s["exp_avg"][j].detach().cpu().clone() for s in states],
+            "exp_avg_sq": [s["exp_avg_sq"][j].detach().cpu().clone() for s in states],
+        }
+
+    def load_moments(self, moments: list[dict[str, Any]]) -> None:
+        """Stack the learners' Adam states (:meth:`moments`, one per learner) into the optimiser's."""
+        if moments[0]["exp_avg"] is None:  # no step taken yet
+            self.optim.state.clear()
+            return
+        state = self.optim.state_dict()
+        for i in range(len(self.params)):
+            state["state"][i] = {
+                "step": torch.tensor(moments[0]["step"]),
+                "exp_avg": torch.stack([m["exp_avg"][i] for m in moments]),
+                "exp_avg_sq": torch.stack([m["exp_avg_sq"][i] for m in moments]),
+            }
+        self.optim.load_state_dict(state)  # casts and moves the state to the parameters' dtype and device
