@@ -139,9 +139,9 @@ MOCK_ALGO = {"frames": 1024, "frames_per_batch": 512, "num_envs": 4, "minibatch_
 
 
 def test_failed_training_scores_worst_with_its_error():
-    spec = EvalSpec(task="mock", task_options={}, algo={**MOCK_ALGO, "loss": "bogus"}, seeds=[0], worst=-123.0)
+    spec = EvalSpec(task="mock", task_options={}, algo={**MOCK_ALGO, "activation": "bogus"}, seeds=[0], worst=-123.0)
     result = evaluate_expression(spec, "x_velocity")
-    assert result.fitness == -123.0 and "algo.loss='bogus'" in result.error
+    assert result.fitness == -123.0 and "algo.activation='bogus'" in result.error
 
 
 def test_serial_and_process_backends_agree():

@@ -173,7 +173,7 @@ def train(
     window: dict[str, list[float]] = {"fitness": [], "original_return": [], "return": []}
     next_point = CURVE_FRAMES
     for batch in collector:
-        ep = result.record(batch)
+        ep = result.record(batch, curve=False)  # one curve row per CURVE_FRAMES, below
         for k in window:
             window[k] += ep[k].tolist()
         if result.frames >= next_point or result.frames >= total:  # one curve row per CURVE_FRAMES, as PPO's
