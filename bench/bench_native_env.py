@@ -4,11 +4,11 @@ The peer is a plain loop stepping gymnasium Taxi-v4 envs (with the task's
 200-step time limit) with random actions, resetting each one when it ends.
 Ours steps 4,096 Taxi envs as one batch, measured two ways:
 
-* the TorchRL env path: ``NativeTaskEnv.step_and_maybe_reset`` with random
+* the TorchRL env path: ``TaskEnv.step_and_maybe_reset`` with random
   actions, as a collector drives it: the output TensorDict, the observation
   (the state index, which the policy reads as its one-hot) and TorchRL's
   partial-reset merge included;
-* the raw simulator: ``TaxiSim.step`` plus the time limit and the resets of
+* the raw simulator: ``TaxiSim.transition`` plus the time limit and the resets of
   the envs that ended, no observation and no TensorDict.
 
 One torch thread (the peer is single-threaded); best of ``--repeats``
@@ -26,7 +26,7 @@ import numpy as np
 import torch
 
 from revolverl import tasks
-from revolverl.envs.native import NativeTaskEnv
+from revolverl.envs import TaskEnv
 
 
 def peer(steps: int, num_envs: int) -> float:
@@ -45,7 +45,7 @@ def peer(steps: int, num_envs: int) -> float:
     return len(actions) * num_envs / (time.perf_counter() - t0)
 
 
-def env_path(env: NativeTaskEnv, steps: int) -> float:
+def env_path(env: TaskEnv, steps: int) -> float:
     """Steps/s through TorchRL's ``step_and_maybe_reset`` on the native env."""
     n = env.num_envs
     actions = torch.randint(0, 6, (steps, n), generator=torch.Generator().manual_seed(0))
@@ -57,7 +57,7 @@ def env_path(env: NativeTaskEnv, steps: int) -> float:
     return steps * n / (time.perf_counter() - t0)
 
 
-def raw_sim(env: NativeTaskEnv, steps: int) -> float:
+def raw_sim(env: TaskEnv, steps: int) -> float:
     """Steps/s of the simulator alone: transitions, the 200-step limit and partial resets."""
     sim, n, limit = env.sim, env.num_envs, env.task.max_episode_steps
     actions = torch.randint(0, 6, (steps, n), generator=torch.Generator().manual_seed(0))
@@ -65,7 +65,7 @@ def raw_sim(env: NativeTaskEnv, steps: int) -> float:
     elapsed = torch.zeros(n, dtype=torch.int64)
     t0 = time.perf_counter()
     for a in actions:
-        _, terminated = sim.step(a)
+        _, terminated = sim.transition(a)
         elapsed += 1
         done = terminated | (elapsed >= limit)
         sim.reset(done)
@@ -82,7 +82,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
     torch.set_num_threads(1)
-    env = NativeTaskEnv(tasks.get("taxi"), num_envs=args.batch, seed=0, features=[])
+    env = TaskEnv(tasks.get("taxi"), num_envs=args.batch, seed=0, features=[])
     env_path(env, 5), raw_sim(env, 5)  # warm-up
     best = {"peer": 0.0, "env": 0.0, "sim": 0.0}
     for _ in range(args.repeats):  # interleaved: a slow phase of the machine hits all three alike

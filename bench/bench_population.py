@@ -95,30 +95,31 @@ def raw_physics_rate(task, seconds: float = 3.0) -> float:
 class PhaseTimer:
     """Wall-clock totals of the population's phases, by wrapping the methods that run them.
 
-    Exclusive times: env set-up (making the gymnasium envs); physics (the sub-envs' ``mj_step``,
-    threads included); env step (the rest of the batched env's ``_step``: gymnasium's ``env.step``
-    loop for ``TaskEnv``, the vectorised step for ``MujocoTaskEnv``, and the output TensorDict);
-    resets (gymnasium ``env.reset`` of finished sub-envs); episode bookkeeping (``PopulationEnv.step``
-    around those); policy (the rest of the rollout: normalisation, forward, sampling, recording);
-    update (``_Update``: the PPO epochs); other (rewards, returns, GAE, networks' set-up).
+    Exclusive times: env set-up (making the task env and its simulator); physics (the sub-envs'
+    ``mj_step``, threads included); simulator step (the rest of the simulator's ``step``: gymnasium's
+    ``env.step`` loop, or the vectorised MuJoCo step); env step (the task env's ``_step`` around it:
+    time limit, features, episode statistics, the output TensorDict); resets (the task env's
+    ``_reset`` of finished sub-envs, gymnasium's ``env.reset`` included); policy (the rest of the
+    rollout: normalisation, forward, sampling, recording); update (``PPOCore.update``: the PPO
+    epochs); other (rewards, returns, GAE, networks' set-up).
     """
 
     def __init__(self):
-        from revolverl.envs import mujoco_batch
-        from revolverl.envs.batched import TaskEnv
-        from revolverl.rl import batched_ppo, population
+        from revolverl.envs import TaskEnv
+        from revolverl.envs.simulators import GymSim, MujocoSim
+        from revolverl.rl import core, population
 
         self.total: dict[str, float] = defaultdict(float)
         self._stack: list[str] = []
         self._patched = []
-        self._wrap(mujoco_batch.MujocoTaskEnv, "_run_physics", "physics")
-        self._wrap(mujoco_batch.MujocoTaskEnv, "_step", "env step")
+        self._wrap(MujocoSim, "_run_physics", "physics")
+        self._wrap(MujocoSim, "step", "simulator step")
+        self._wrap(GymSim, "step", "simulator step")
         self._wrap(TaskEnv, "_step", "env step")
         self._wrap(TaskEnv, "_reset", "resets")
-        self._wrap(population.PopulationEnv, "__init__", "env set-up")
-        self._wrap(population.PopulationEnv, "step", "episode bookkeeping")
+        self._wrap(TaskEnv, "__init__", "env set-up")
         self._wrap(population, "_rollout", "policy")
-        self._wrap(batched_ppo._Update, "__call__", "update")
+        self._wrap(core.PPOCore, "update", "update")
 
     def _wrap(self, owner, name: str, phase: str) -> None:
         fn = owner.__dict__[name]
@@ -219,10 +220,8 @@ def main() -> None:
     from revolverl.tasks.mujoco import MujocoTask
 
     if isinstance(task, MujocoTask):
-        from revolverl.envs import mujoco_batch
-
         raw, cores = raw_physics_rate(task), os.cpu_count() or 1
-        kind = "batched" if task.options.get("batched_physics", True) and mujoco_batch.supports(task) else "gymnasium"
+        kind = "batched" if task.simulator == "mujoco" else "gymnasium"
         print(f"raw mj_step rate: {raw:9.0f} env steps/s on one core, x {cores} cores = {raw * cores:.0f}; "
               f"population at {pop / (raw * cores):.1%} of it ({kind} physics)")  # fmt: skip
     if args.profile:

@@ -46,12 +46,12 @@ def sb3_fps(env_id: str, frames: int, seed: int, num_envs: int) -> float:
     return frames / (time.perf_counter() - t0)
 
 
-def ours_fps(task_name: str, frames: int, seed: int, loss: str, num_envs: int) -> float:
+def ours_fps(task_name: str, frames: int, seed: int, num_envs: int) -> float:
     from revolverl import tasks
     from revolverl.rl import PPOConfig, train
 
     t0 = time.perf_counter()
-    cfg = PPOConfig(frames=frames, frames_per_batch=2048, num_envs=num_envs, eval_episodes=0, loss=loss)
+    cfg = PPOConfig(frames=frames, frames_per_batch=2048, num_envs=num_envs, eval_episodes=0)
     result = train(tasks.get(task_name), "original", cfg, seed=seed)
     return result.frames / (time.perf_counter() - t0)
 
@@ -62,17 +62,13 @@ def main() -> None:
     ap.add_argument("--env", default="hopper", help="RevolveRL task name")
     ap.add_argument("--gym-id", default="Hopper-v5")
     ap.add_argument("--num-envs", type=int, default=16, help="envs stepped together, for both")
-    ap.add_argument("--torchrl-loss", action="store_true", help="also time algo.loss=torchrl (ClipPPOLoss)")
     args = ap.parse_args()
     torch.set_num_threads(1)
     peer = sb3_fps(args.gym_id, args.frames, 0, args.num_envs)
     print(f"{args.num_envs} envs, rollouts of 2048 frames, {args.frames} frames per run")
     print(f"SB3 PPO ({args.gym_id}):              {peer:8.0f} frames/s")
-    if args.torchrl_loss:
-        ref = ours_fps(args.env, args.frames, 0, "torchrl", args.num_envs)
-        print(f"RevolveRL PPO, ClipPPOLoss:       {ref:8.0f} frames/s  ({ref / peer:.2f}x SB3)")
-    ours = ours_fps(args.env, args.frames, 0, "fused", args.num_envs)
-    print(f"RevolveRL PPO (default, fused):   {ours:8.0f} frames/s")
+    ours = ours_fps(args.env, args.frames, 0, args.num_envs)
+    print(f"RevolveRL PPO (the PPO core, K=1):  {ours:8.0f} frames/s")
     print(f"ratio (ours / SB3): {ours / peer:.2f}x")
 
 

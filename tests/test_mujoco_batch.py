@@ -1,4 +1,4 @@
-"""MujocoTaskEnv: differential tests against TaskEnv (gymnasium's own step), thread counts, support, selection."""
+"""The batched MuJoCo simulator: differential tests against gymnasium's own step, thread counts, selection."""
 
 import dataclasses
 import threading
@@ -10,10 +10,21 @@ import torch
 from tensordict import TensorDict
 
 from revolverl import tasks
-from revolverl.envs.batched import TaskEnv
-from revolverl.envs.mujoco_batch import MujocoTaskEnv, supports
-from revolverl.rl.population import PopulationEnv
+from revolverl.envs import TaskEnv
+from revolverl.envs.simulators import GymSim, MujocoSim
 from revolverl.tasks.mujoco import MujocoTask
+
+CPU = torch.device("cpu")
+
+
+def supports(task) -> bool:
+    return task.simulator == "mujoco"
+
+
+def _env(task, num_envs, seed=0, threads=None):
+    """The task env over the batched simulator (threads: None -> default), or gymnasium's (threads=0)."""
+    sim = GymSim(task, num_envs, seed, CPU) if threads == 0 else MujocoSim(task, num_envs, seed, CPU, threads)
+    return TaskEnv(task, num_envs=num_envs, seed=seed, sim=sim)
 
 
 def _assert_same(got: TensorDict, want: TensorDict, where: str) -> None:
@@ -26,10 +37,11 @@ def _assert_same(got: TensorDict, want: TensorDict, where: str) -> None:
 
 
 def _differential(task, num_envs: int, steps: int, threads=(1, 2), seed: int = 5) -> dict[str, int]:
-    """Step TaskEnv and MujocoTaskEnv (one per thread count) with the same random actions, resetting finished
-    sub-envs through a ``_reset`` mask as PopulationEnv does; every output must match. Returns the end counts."""
-    ref = TaskEnv(task, num_envs=num_envs, seed=seed)
-    envs = [MujocoTaskEnv(task, num_envs=num_envs, seed=seed, threads=t) for t in threads]
+    """Step the task env over gymnasium's envs and over the batched simulator (one per thread count) with the
+    same random actions, resetting finished sub-envs through a ``_reset`` mask as the population's lean step
+    does; every output must match. Returns the end counts."""
+    ref = _env(task, num_envs, seed, threads=0)
+    envs = [_env(task, num_envs, seed, threads=t) for t in threads]
     rng = np.random.default_rng(seed)
     low, high = ref.action_spec.space.low.numpy(), ref.action_spec.space.high.numpy()
     counts = {"terminated": 0, "truncated": 0}
@@ -105,17 +117,17 @@ def test_supports_refuses_other_tasks_and_kwargs():
     assert not supports(tasks.get("hopper", env_kwargs={"xml_file": "hopper.xml"}))
     assert not supports(tasks.get("hopper", env_kwargs={"render_mode": "rgb_array"}))
     assert not supports(tasks.get("half_cheetah", env_kwargs={"healthy_reward": 1.0}))
-    with pytest.raises(ValueError, match="MujocoTaskEnv supports"):
-        MujocoTaskEnv(tasks.get("cartpole"), num_envs=2)
+    with pytest.raises(ValueError, match="batched physics has"):
+        MujocoSim(tasks.get("cartpole"), 2, 0, CPU)
 
 
 def test_step_before_reset_and_bad_threads_raise():
-    env = MujocoTaskEnv(tasks.get("hopper"), num_envs=2, threads=1)
+    env = _env(tasks.get("hopper"), 2, threads=1)
     with pytest.raises(gym.error.ResetNeeded):
         env._step(TensorDict({"action": torch.zeros(2, 3)}, batch_size=[2]))
     env.close()
     with pytest.raises(ValueError, match="threads=0"):
-        MujocoTaskEnv(tasks.get("hopper"), num_envs=2, threads=0)
+        MujocoSim(tasks.get("hopper"), 2, 0, CPU, threads=0)
 
 
 def test_population_env_selection_option_and_pool_shutdown():
@@ -123,17 +135,17 @@ def test_population_env_selection_option_and_pool_shutdown():
         return sum(t.name.startswith("mj_step") for t in threading.enumerate())
 
     before = workers()
-    env = PopulationEnv(tasks.get("hopper", physics_threads=2), 4, 0, "cpu", [])
-    assert type(env.base) is MujocoTaskEnv and env.base.threads == 2
+    env = TaskEnv(tasks.get("hopper", physics_threads=2), 4, 0, features=[])
+    assert type(env.sim) is MujocoSim and env.sim.threads == 2
     env.reset()
-    env.step(torch.zeros(4, 3))
+    env.step_and_reset(torch.zeros(4, 3))
     assert workers() == before + 1  # the calling thread is the second one
     env.close()
     assert workers() == before
-    off = PopulationEnv(tasks.get("hopper", batched_physics=False), 2, 0, "cpu", [])
-    assert type(off.base) is TaskEnv
+    off = TaskEnv(tasks.get("hopper", batched_physics=False), 2, 0, features=[])
+    assert type(off.sim) is GymSim
     off.close()
-    assert type(PopulationEnv(tasks.get("ant"), 1, 0, "cpu", []).base) is TaskEnv
+    assert type(TaskEnv(tasks.get("ant"), 1, 0, features=[]).sim) is GymSim
     for bad in ({"batched_physics": "no"}, {"physics_threads": -1}):
         with pytest.raises(ValueError, match="options"):
             tasks.get("hopper", **bad)

@@ -10,13 +10,16 @@ from torchrl.envs.utils import check_env_specs
 
 from revolverl import tasks
 from revolverl.envs import TaskEnv, make_env
-from revolverl.envs.native import NATIVE_TASKS, CardQueue, CartPoleSim, NativeTaskEnv, TaxiSim, taxi_tables
-from revolverl.envs.native.blackjack import DECK
+from revolverl.envs.simulators import SIMULATORS, GymSim
+from revolverl.envs.simulators.native import CardQueue, CartPoleSim, NativeSim, TaxiSim, taxi_tables
+from revolverl.envs.simulators.native.blackjack import DECK
 from revolverl.rl.evaluation import evaluate
 from revolverl.rl.ppo import PPOConfig, train
 
 CPU = torch.device("cpu")
-STEP_KEYS = ("observation", "reward", "metric_term", "reward_penalty", "done", "terminated", "truncated")
+NATIVE_TASKS = ("taxi", "blackjack", "cartpole")
+STEP_KEYS = ("observation", "reward", "reward_penalty", "done", "terminated", "truncated", "episode_fitness",
+             "episode_original_return", "episode_penalty")  # fmt: skip
 
 
 def _assert_same(native: TensorDict, reference: TensorDict, keys=STEP_KEYS, where: str = "") -> None:
@@ -33,9 +36,9 @@ def _assert_same(native: TensorDict, reference: TensorDict, keys=STEP_KEYS, wher
 
 
 def _pair(name: str, num_envs: int, **kw):
-    """A gymnasium-backed TaskEnv and a NativeTaskEnv of the same task, all features written."""
+    """The task env over gymnasium's envs and over the native simulator, all features written."""
     ref = TaskEnv(tasks.get(name, native=False, **kw), num_envs=num_envs, seed=0)
-    nat = NativeTaskEnv(tasks.get(name, **kw), num_envs=num_envs, seed=0)
+    nat = TaskEnv(tasks.get(name, **kw), num_envs=num_envs, seed=0)
     return ref, nat
 
 
@@ -47,12 +50,12 @@ def test_taxi_every_state_and_action_matches_gymnasium():
     task = tasks.get("taxi")
     states = torch.arange(500).repeat_interleave(6)
     actions = torch.arange(6).repeat(500)
-    sim = TaxiSim(task, len(states), CPU, torch.Generator())
+    sim = TaxiSim(task, len(states), 0, CPU)
     sim.s = states.clone()
     obs, dec = sim.observation(), torch.stack(sim.decoded(), 1)
     assert torch.equal(obs, torch.from_numpy(task.encode(states.tolist())))
     assert torch.equal(dec, torch.from_numpy(task.decode(states.tolist())).float())
-    reward, terminated = sim.step(actions)
+    reward, terminated = sim.transition(actions)
     env = gym.make("Taxi-v4").unwrapped
     env.reset(seed=0)
     want = []
@@ -68,7 +71,7 @@ def test_taxi_every_state_and_action_matches_gymnasium():
 
 
 def test_taxi_initial_states_follow_gymnasium_distribution():
-    sim = TaxiSim(tasks.get("taxi"), 60_000, CPU, torch.Generator().manual_seed(0))
+    sim = TaxiSim(tasks.get("taxi"), 60_000, 0, CPU)
     sim.reset()
     counts = torch.bincount(sim.s, minlength=500)
     support = np.flatnonzero(gym.make("Taxi-v4").unwrapped.initial_state_distrib > 0)
@@ -87,16 +90,17 @@ def _taxi_greedy() -> np.ndarray:
 
 
 def test_taxi_env_matches_gymnasium_step_by_step():
-    """Same states, same actions: every output of TaskEnv(gymnasium) and NativeTaskEnv, over resets and time limits."""
+    """Same states, same actions: every output over gymnasium and over the native simulator,
+    over resets and time limits."""
     E, T = 32, 900
     ref, nat = _pair("taxi", E)
     greedy = _taxi_greedy()
     rng = np.random.default_rng(0)
     td_r, td_n = ref.reset(), nat.reset()
-    nat.sim.s = torch.tensor([int(e.unwrapped.s) for e in ref.envs])
+    nat.sim.s = torch.tensor([int(e.unwrapped.s) for e in ref.sim.envs])
     delivered = truncated = 0
     for t in range(T):
-        s = np.array([int(e.unwrapped.s) for e in ref.envs])
+        s = np.array([int(e.unwrapped.s) for e in ref.sim.envs])
         # half the envs mostly greedy (deliveries), half random (time limits)
         explore = rng.random(E) < np.where(np.arange(E) < E // 2, 0.2, 1.0)
         action = torch.from_numpy(np.where(explore, rng.integers(0, 6, E), greedy[s]))
@@ -108,7 +112,7 @@ def test_taxi_env_matches_gymnasium_step_by_step():
         delivered += int(td_r["next", "terminated"].sum())
         truncated += int(td_r["next", "truncated"].sum())
         if done.any():  # gymnasium drew new initial states: start the native envs there too
-            nat.sim.s[done] = torch.tensor([int(e.unwrapped.s) for e in ref.envs])[done]
+            nat.sim.s[done] = torch.tensor([int(e.unwrapped.s) for e in ref.sim.envs])[done]
         td_r, td_n = nxt_r, nxt_n
     assert delivered > 50 and truncated >= E // 2
 
@@ -128,9 +132,9 @@ def test_cartpole_step_matches_gymnasium_bit_for_bit():
     rng = np.random.default_rng(1)
     state = rng.uniform([-2.5, -3, -0.22, -3.5], [2.5, 3, 0.22, 3.5], size=(E, 4))
     action = rng.integers(0, 2, E)
-    sim = CartPoleSim(tasks.get("cartpole"), E, CPU, torch.Generator())
+    sim = CartPoleSim(tasks.get("cartpole"), E, 0, CPU)
     sim.state = torch.from_numpy(state)
-    reward, terminated = sim.step(torch.from_numpy(action))
+    reward, terminated = sim.transition(torch.from_numpy(action))
     env = gym.make("CartPole-v1").unwrapped
     env.reset(seed=0)
     want_state, want_obs, want_term = [], [], []
@@ -148,7 +152,7 @@ def test_cartpole_step_matches_gymnasium_bit_for_bit():
     assert torch.equal(reward, torch.ones(E))
     # stepping on after a fall (without reset) gives 0, as gymnasium's steps_beyond_terminated
     fell = terminated.clone()
-    reward, _ = sim.step(torch.from_numpy(action))
+    reward, _ = sim.transition(torch.from_numpy(action))
     assert torch.equal(reward, (~fell).float())
 
 
@@ -158,7 +162,7 @@ def test_cartpole_env_matches_gymnasium_step_by_step():
     rng = np.random.default_rng(0)
     noise = np.where(np.arange(E) < E // 2, 0.05, 1.0)
     td_r, td_n = ref.reset(), nat.reset()
-    nat.sim.state = torch.from_numpy(np.stack([e.unwrapped.state for e in ref.envs]))
+    nat.sim.state = torch.from_numpy(np.stack([e.unwrapped.state for e in ref.sim.envs]))
     fell = timed_out = 0
     for t in range(T):
         action = _cartpole_policy(td_r["observation"].numpy(), rng, noise)
@@ -171,7 +175,7 @@ def test_cartpole_env_matches_gymnasium_step_by_step():
         timed_out += int(td_r["next", "truncated"].sum())
         if done.any():
             state = nat.sim.state
-            state[done] = torch.from_numpy(np.stack([e.unwrapped.state for e in ref.envs]))[done]
+            state[done] = torch.from_numpy(np.stack([e.unwrapped.state for e in ref.sim.envs]))[done]
             nat.sim.state = state
         td_r, td_n = nxt_r, nxt_n
     assert fell > 100 and timed_out >= E // 2
@@ -197,7 +201,7 @@ def test_blackjack_env_matches_gymnasium_with_same_cards(env_kwargs):
     ref, nat = _pair("blackjack", E, env_kwargs=env_kwargs)
     cards = torch.tensor(DECK)[torch.randint(len(DECK), (E, L), generator=torch.Generator().manual_seed(0))]
     ref.reset()  # seeds the gymnasium envs once; later resets keep the generator we put in
-    for env, row in zip(ref.envs, cards.tolist(), strict=True):
+    for env, row in zip(ref.sim.envs, cards.tolist(), strict=True):
         env.unwrapped.np_random = _Dealt(row)
     nat.sim.card_source = CardQueue(cards)
     td_r, td_n = ref.reset(), nat.reset()
@@ -219,7 +223,7 @@ def test_blackjack_env_matches_gymnasium_with_same_cards(env_kwargs):
 
 def test_blackjack_random_cards_have_gymnasium_odds():
     """Native draws: the first card shown is an ace 1/13 and a ten 4/13 of the time."""
-    env = NativeTaskEnv(tasks.get("blackjack"), num_envs=52_000, seed=0)
+    env = TaskEnv(tasks.get("blackjack"), num_envs=52_000, seed=0)
     dealer = env.reset()["features", "dealer_card"]
     assert abs(float((dealer == 10).float().mean()) - 4 / 13) < 0.01
     assert abs(float((dealer == 1).float().mean()) - 1 / 13) < 0.005
@@ -237,7 +241,7 @@ def test_native_env_specs_and_gymnasium_specs_agree(name):
     assert nat.full_done_spec == ref.full_done_spec
     # through make_env: the native env is the default, and a reward program runs on its features
     env = make_env(tasks.get(name), "original", num_envs=4, seed=0, keep_features=True)
-    assert isinstance(env.base_env, NativeTaskEnv)
+    assert isinstance(env.base_env.sim, NativeSim)
     check_env_specs(env)
     td = env.rollout(300, break_when_any_done=False)
     assert td["next", "done"].any() and torch.isfinite(td["next", "episode_fitness"]).all()
@@ -245,7 +249,7 @@ def test_native_env_specs_and_gymnasium_specs_agree(name):
 
 def test_partial_reset_resets_only_masked_envs():
     E = 6
-    env = NativeTaskEnv(tasks.get("cartpole"), num_envs=E, seed=0)
+    env = TaskEnv(tasks.get("cartpole"), num_envs=E, seed=0)
     td = env.reset()
     for _ in range(5):
         td["action"] = torch.ones(E, dtype=torch.int64)
@@ -273,7 +277,7 @@ def test_partial_reset_resets_only_masked_envs():
 
 def test_same_seed_same_episodes():
     def run(seed):
-        env = NativeTaskEnv(tasks.get("blackjack"), num_envs=16, seed=seed)
+        env = TaskEnv(tasks.get("blackjack"), num_envs=16, seed=seed)
         torch.manual_seed(0)  # the random actions of rollout come from torch's global generator
         return env.rollout(20, break_when_any_done=False)
 
@@ -284,24 +288,24 @@ def test_same_seed_same_episodes():
 
 def test_selection_by_task_option_and_bad_input():
     assert tasks.get("taxi").options["native"] is True
-    assert isinstance(make_env(tasks.get("taxi", native=False)).base_env, TaskEnv)
-    assert isinstance(make_env(tasks.get("cartpole", native=True)).base_env, NativeTaskEnv)
+    assert isinstance(make_env(tasks.get("taxi", native=False)).base_env.sim, GymSim)
+    assert isinstance(make_env(tasks.get("cartpole", native=True)).base_env.sim, CartPoleSim)
     with pytest.raises(ValueError, match=r"options.native='no'; accepted: true"):
         tasks.get("blackjack", native="no")
     with pytest.raises(ValueError, match=r"num_envs=0: need at least 1"):
-        NativeTaskEnv(tasks.get("taxi"), num_envs=0)
+        TaskEnv(tasks.get("taxi"), num_envs=0)
     with pytest.raises(
         ValueError, match=r"features \['speed'\] are not features of env 'taxi'; accepted: \['taxi_row'"
     ):
-        NativeTaskEnv(tasks.get("taxi"), features=["speed"])
-    with pytest.raises(ValueError, match=r"env 'mock' has no native simulator; accepted: \['taxi', 'blackjack'"):
-        NativeTaskEnv(tasks.get("mock"))
+        TaskEnv(tasks.get("taxi"), features=["speed"])
+    with pytest.raises(ValueError, match=r"unknown simulator 'warp'; accepted: \['blackjack', 'cartpole', 'gym', "):
+        SIMULATORS.get("warp")
     with pytest.raises(ValueError, match=r"does not support env_kwargs \['is_rainy'\]"):
-        NativeTaskEnv(tasks.get("taxi", env_kwargs={"is_rainy": True}))
+        TaskEnv(tasks.get("taxi", env_kwargs={"is_rainy": True}))
 
 
 def test_only_requested_features_are_written():
-    env = NativeTaskEnv(tasks.get("taxi"), num_envs=3, features=["prev_taxi_row", "action_pickup"])
+    env = TaskEnv(tasks.get("taxi"), num_envs=3, features=["prev_taxi_row", "action_pickup"])
     td = env.reset()
     assert list(td["features"].keys()) == ["prev_taxi_row", "action_pickup"]
     td["action"] = torch.tensor([4, 0, 4])
@@ -337,8 +341,8 @@ def test_ppo_trains_on_native_cartpole():
 def test_cuda_matches_cpu(name):
     """On CUDA: specs pass, and from the same states with the same actions the outputs match the CPU env's
     (exactly for Taxi and Blackjack; CartPole to float32 rounding, CUDA's sine and cosine not being libm's)."""
-    cpu = NativeTaskEnv(tasks.get(name), num_envs=64, seed=0)
-    gpu = NativeTaskEnv(tasks.get(name), num_envs=64, seed=0, device="cuda")
+    cpu = TaskEnv(tasks.get(name), num_envs=64, seed=0)
+    gpu = TaskEnv(tasks.get(name), num_envs=64, seed=0, device="cuda")
     check_env_specs(gpu)
     if name == "blackjack":
         cards = torch.tensor(DECK)[torch.randint(len(DECK), (64, 2000), generator=torch.Generator().manual_seed(0))]

@@ -8,12 +8,13 @@ import torch
 
 from revolverl import tasks
 from revolverl.analysis import permutation_test
-from revolverl.envs import make_env
+from revolverl.envs import TaskEnv, make_env
+from revolverl.envs.transforms import rewards
 from revolverl.fitness import score_seed
 from revolverl.rl import PPOConfig, PPOLearner, evaluate, train
 from revolverl.rl.core import PPOCore
 from revolverl.rl.networks import ActorCritic, BatchedActorCritic, make_actor_critic
-from revolverl.rl.population import PopulationEnv, init_learners, train_population, train_population_until
+from revolverl.rl.population import init_learners, train_population, train_population_until
 
 CPU = torch.device("cpu")
 TINY = PPOConfig(frames=2048, frames_per_batch=512, num_envs=4, minibatch_size=128, epochs=2, eval_episodes=4)
@@ -37,27 +38,28 @@ def test_plumbing_and_scoring():
     assert res[1].train_returns != res[1].train_original_returns
 
 
-def test_env_matches_make_env_and_program_reward():
+def test_lean_step_matches_torchrl_stepping_and_the_reward_transform():
+    """TaskEnv.step_and_reset (the population's lean path) and the rewards of EvolvedReward's function
+    give what TorchRL's step_and_maybe_reset through the transform gives."""
     task = tasks.get("cartpole")
     prog = "expr:add(mul(pole_angle, 3.0), prev_cart_velocity)"
     ref = make_env(task, prog, num_envs=6, seed=7, keep_features=True)
-    program = ref.transform[0].reward.program
-    ours = PopulationEnv(task, 6, 7, "cpu", program.used_features)
-    td, obs = ref.reset(), ours.reset()
+    spec = ref.transform.reward
+    ours = TaskEnv(task, 6, 7, features=spec.program.used_features)
+    td, obs = ref.reset(), ours.reset().get("observation")
     gen = torch.Generator().manual_seed(0)
     for _ in range(60):  # long enough for resets
         torch.testing.assert_close(obs, td.get("observation"))
         action = torch.randint(0, 2, (6,), generator=gen)
         td.set("action", action)
         td, td_next = ref.step_and_maybe_reset(td)
-        out, nxt = ours.step(action), td.get("next")
-        torch.testing.assert_close(out["next_obs"], nxt.get("observation"))
-        assert torch.equal(out["done"], nxt.get("done").squeeze(-1))
-        for mine, theirs in (("fitness", "episode_fitness"), ("original_return", "episode_original_return")):
-            torch.testing.assert_close(out[mine], nxt.get(theirs).squeeze(-1))
-        feats = {n: out["features"].get(n) for n in program.used_features}
-        torch.testing.assert_close(program(feats, batch_shape=(6,)), nxt.get("reward").squeeze(-1))
-        td, obs = td_next, out["obs"]
+        (out, obs), nxt = ours.step_and_reset(action), td.get("next")
+        for key in ("observation", "done", "episode_fitness", "episode_original_return"):
+            assert torch.equal(out.get(key), nxt.get(key)), key
+        feats = {n: out["features"].get(n)[None] for n in spec.program.used_features}
+        reward = rewards([spec], out.get("reward").reshape(1, 6), out.get("reward_penalty").reshape(1, 6), feats)
+        assert torch.equal(reward.reshape(6, 1), nxt.get("reward"))
+        td = td_next
 
 
 def test_initial_weights_are_single_runs_and_independent_of_others():

@@ -56,7 +56,7 @@ def test_task_env_specs_and_random_steps(name):
     td = env.rollout(250, break_when_any_done=False)  # 1,000 random transitions
     nxt = td["next"]
     assert nxt["reward"].dtype == torch.float32 and nxt["reward"].shape == (4, 250, 1)
-    for key in ("reward", "original_reward", "episode_fitness", "metric_term"):
+    for key in ("reward", "original_reward", "episode_fitness", "episode_original_return", "episode_penalty"):
         assert torch.isfinite(nxt[key]).all(), key
     assert set(nxt["features"].keys()) == set(task.features)
     feats = {k: nxt["features", k] for k in program.used_features}

@@ -1,10 +1,12 @@
+"""The gymnasium wrapper: the evolved reward and M outside TorchRL, and the checkers of gymnasium and SB3."""
+
 import gymnasium as gym
 import numpy as np
 import pytest
 
 from revolverl import tasks
+from revolverl.envs.wrapper import EvolvedRewardWrapper
 from revolverl.gp import RewardProgram
-from revolverl.wrappers import EvolvedRewardWrapper
 
 
 def test_wrapper_replaces_reward_and_reports_fitness():
@@ -56,3 +58,25 @@ def test_wrapper_rejects_foreign_features():
     program = RewardProgram.from_string("taxi_row", tasks.get("taxi").features)
     with pytest.raises(ValueError, match=r"features \['taxi_row'\] that env 'cartpole' lacks"):
         EvolvedRewardWrapper(gym.make("CartPole-v1"), program, "cartpole")
+
+
+@pytest.mark.parametrize("name", ["taxi", "cartpole", "blackjack", "hopper", "ant"])
+def test_gymnasium_and_sb3_env_checkers_pass(name):
+    """gymnasium's check_env (which re-creates the env from env.spec) and SB3's accept the wrapper."""
+    import warnings
+
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    task = tasks.get(name)
+    feature = next(f for f, t in task.features.items() if t is float)
+    program = RewardProgram.from_string(f"mul({feature}, 2.0)", task.features)
+    env = EvolvedRewardWrapper(task.make_gym_env(), program, name)
+    assert env.spec is not None and env.spec.additional_wrappers[-1].kwargs == {"program": program, "task": name}
+    with warnings.catch_warnings():  # its advice on the envs' own spaces (infinite bounds) is not a failure
+        warnings.simplefilter("ignore", category=UserWarning)
+        check_env(env, skip_render_check=True)  # raises on a failed check
+    sb3_check_env(env, warn=False)
+    env.reset(seed=1)
+    _, reward, *_ = env.step(env.action_space.sample())
+    assert isinstance(reward, float)

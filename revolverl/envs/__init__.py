@@ -1,7 +1,8 @@
-"""TorchRL env construction for tasks: the batched env, the reward transform, the metric."""
+"""The task env and its reward: one TorchRL env over pluggable simulators, the reward transform, the wrapper."""
 
-from revolverl.envs.batched import TaskEnv
+from revolverl.envs.features import FeaturePlan
 from revolverl.envs.make import make_env, parse_reward
-from revolverl.envs.transforms import EpisodeFitness, EpisodeStat, EvolvedReward, RewardSpec
+from revolverl.envs.task_env import TaskEnv
+from revolverl.envs.transforms import EvolvedReward, RewardSpec
 
-__all__ = ["EpisodeFitness", "EpisodeStat", "EvolvedReward", "RewardSpec", "TaskEnv", "make_env", "parse_reward"]
+__all__ = ["EvolvedReward", "FeaturePlan", "RewardSpec", "TaskEnv", "make_env", "parse_reward"]

@@ -6,13 +6,10 @@ from functools import partial
 from pathlib import Path
 
 import torch
-from torchrl.envs import EnvBase, ParallelEnv, TransformedEnv
-from torchrl.envs.transforms import Compose
+from torchrl.envs import ParallelEnv, TransformedEnv
 
-from revolverl.envs import mujoco_batch
-from revolverl.envs.batched import TaskEnv
-from revolverl.envs.native import NativeTaskEnv
-from revolverl.envs.transforms import EpisodeFitness, EpisodeStat, EvolvedReward, RewardSpec
+from revolverl.envs.task_env import TaskEnv
+from revolverl.envs.transforms import EvolvedReward, RewardSpec
 from revolverl.gp.program import RewardProgram
 from revolverl.tasks.base import Task
 
@@ -47,23 +44,6 @@ def parse_reward(spec: str | RewardSpec | RewardProgram, task: Task) -> RewardSp
     raise ValueError(f"unknown reward spec {spec!r}; accepted: {REWARD_SPEC_HELP}")
 
 
-def env_class(task: Task) -> type[EnvBase]:
-    """The batched env class of ``task``: its native simulator (option ``native``), batched MuJoCo
-    physics (:class:`~revolverl.envs.mujoco_batch.MujocoTaskEnv`, where it supports the task and
-    option ``batched_physics`` is on), else gymnasium envs stepped one by one (:class:`TaskEnv`).
-    All three give the same values for the same states and actions."""
-    if task.options.get("native", False):
-        return NativeTaskEnv
-    if task.options.get("batched_physics", True) and mujoco_batch.supports(task):
-        return mujoco_batch.MujocoTaskEnv
-    return TaskEnv
-
-
-def _base_env(task: Task, num_envs: int, seed: int, device: str, features: list[str] | None) -> EnvBase:
-    # the task's ``native`` option (on by default for taxi, blackjack, cartpole) picks the tensor simulator
-    return env_class(task)(task, num_envs=num_envs, seed=seed, device=device, features=features)
-
-
 def make_env(
     task: Task,
     reward: str | RewardSpec | RewardProgram = "original",
@@ -85,8 +65,9 @@ def make_env(
         keep_features: keep the named reward ``features`` in the output (dropped by default).
 
     Returns:
-        A ``TransformedEnv`` that writes ``reward`` (the chosen reward), ``original_reward``,
-        ``episode_fitness`` (M), ``episode_return`` and ``episode_original_return``.
+        A ``TransformedEnv`` of the task's :class:`TaskEnv` that writes ``reward`` (the chosen reward),
+        ``original_reward``, ``episode_fitness`` (M), ``episode_return``, ``episode_original_return``
+        and ``episode_penalty``.
     """
     spec = parse_reward(reward, task)
     # the env writes only the features something reads
@@ -98,15 +79,9 @@ def make_env(
         # ParallelEnv refuses an empty ``features`` spec: workers then write one feature, which EvolvedReward drops
         worker_features = list(task.features)[:1] if features == [] else features
         factories = [
-            partial(_base_env, task, num_envs, seed + w * num_envs, "cpu", worker_features) for w in range(num_workers)
+            partial(TaskEnv, task, num_envs, seed + w * num_envs, "cpu", worker_features) for w in range(num_workers)
         ]
         base = ParallelEnv(num_workers, factories, device=device)
     else:
-        base = _base_env(task, num_envs, seed, device, features)
-    transforms = Compose(
-        EvolvedReward(spec, task, keep_features),
-        EpisodeFitness(task.metric),
-        EpisodeStat("reward", "episode_return"),
-        EpisodeStat("original_reward", "episode_original_return"),
-    )
-    return TransformedEnv(base, transforms)
+        base = TaskEnv(task, num_envs, seed, device, features)
+    return TransformedEnv(base, EvolvedReward(spec, task, keep_features))

@@ -1,15 +1,16 @@
-"""TorchRL transforms: the evolved reward and the per-episode end-goal metric.
+"""The reward transform: the evolved reward (or the original, or the original without its penalties).
 
-``EvolvedReward`` replaces the env's reward with a :class:`RewardProgram`
-computed on the batched ``features`` (or with the original reward, or the
-original without its penalty terms), keeping the env's own reward as
-``original_reward``. ``EpisodeStat`` accumulates a per-step value over each
-episode (``sum``, ``mean`` or ``last``); ``EpisodeFitness`` is the one for the
-end-goal metric M. Put these before any observation normalisation.
+``EvolvedReward`` replaces the env's reward with a :class:`RewardProgram` computed on the
+batched ``features``, keeping the env's own reward as ``original_reward``, and sums it over
+each episode as ``episode_return``; with K reward specs, spec ``k`` rewards the ``k``-th of K
+equal slices of the batch (a population's env). The env itself keeps the end-goal metric and
+the original return (:class:`~revolverl.envs.task_env.TaskEnv`). Put it before any
+observation normalisation.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import torch
@@ -18,7 +19,7 @@ from torchrl.data import Composite, Unbounded
 from torchrl.envs.transforms import Transform
 
 from revolverl.gp.program import RewardProgram
-from revolverl.tasks.base import METRIC_MODES, Metric, Task, aggregate
+from revolverl.tasks.base import Task
 
 REWARD_KINDS = ("original", "no_penalty", "program")
 
@@ -40,34 +41,82 @@ class RewardSpec:
         return str(self.program) if self.program is not None else self.kind
 
 
-class EvolvedReward(Transform):
-    """Write ``reward`` (float32 ``[*B, 1]``) from a reward spec; keep the env's as ``original_reward``.
+def check_reward(spec: RewardSpec, task: Task) -> None:
+    """Raise ``ValueError`` when ``spec`` cannot reward ``task`` (a missing penalty or an unknown feature)."""
+    if spec.kind == "no_penalty" and not task.has_penalty:
+        raise ValueError(f"reward 'no_penalty' is not defined for env {task.name!r}: its reward has no penalty terms")
+    if spec.program is not None:
+        unknown = set(spec.program.used_features) - set(task.features)
+        if unknown:
+            raise ValueError(f"the reward program uses features {sorted(unknown)} that env {task.name!r} lacks")
 
-    The ``features`` are dropped from the output once the reward is computed,
-    unless ``keep_features``: rollouts then carry only what learning and
-    analysis read (about half of a step's cost on CPU is TensorDict traffic).
+
+def rewards(
+    specs: list[RewardSpec], original: torch.Tensor, penalty: torch.Tensor, features: Mapping[str, torch.Tensor]
+) -> torch.Tensor:
+    """The trained-on rewards ``[K, ...]`` of K specs, spec ``k`` on row ``k`` of ``[K, ...]`` tensors.
+
+    One program call per spec on its whole slice (a step of a population's env, or a batch of steps).
 
     Args:
-        reward: the reward to train on.
+        specs: the K rewards.
+        original, penalty: the env's reward and its penalty terms, float32 ``[K, ...]``.
+        features: the reward features ``[K, ...]`` (those the programs read).
+    """
+    out = []
+    for k, spec in enumerate(specs):
+        r = original[k]
+        if spec.kind == "no_penalty":
+            r = r + penalty[k]
+        elif spec.kind == "program":
+            values = {n: features[n][k] for n in spec.program.used_features}
+            r = spec.program(values, batch_shape=r.shape).to(r.device, torch.float32)
+        out.append(r)
+    return torch.stack(out)
+
+
+class EvolvedReward(Transform):
+    """Write ``reward`` (float32 ``[*B, 1]``) from reward specs; keep the env's as ``original_reward``.
+
+    Also writes ``episode_return``, the running sum of the written reward over each episode
+    (final at ``done``). The ``features`` are dropped from the output once the reward is
+    computed, unless ``keep_features``: rollouts then carry only what learning and analysis
+    read (about half of a step's cost on CPU is TensorDict traffic).
+
+    Args:
+        reward: the reward to train on, or one per slice: K specs reward K equal slices of the
+            env's batch (a population's env of K x E sub-envs).
         task: the task (for the feature check and ``no_penalty``).
         keep_features: keep the ``features`` entry in the env's output.
+
+    Examples:
+        >>> from revolverl import tasks
+        >>> from revolverl.envs import TaskEnv, parse_reward
+        >>> from torchrl.envs import TransformedEnv
+        >>> task = tasks.get("cartpole")
+        >>> spec = parse_reward("expr:mul(pole_angle, 2.0)", task)
+        >>> env = TransformedEnv(TaskEnv(task, 2, features=["pole_angle"]), EvolvedReward(spec, task))
+        >>> td = env.rollout(3)
+        >>> sorted(k for k in td["next"].keys() if "return" in k or "reward" in k)
+        ['episode_original_return', 'episode_return', 'original_reward', 'reward']
     """
 
-    def __init__(self, reward: RewardSpec, task: Task, keep_features: bool = False):
+    def __init__(self, reward: RewardSpec | list[RewardSpec], task: Task, keep_features: bool = False):
         super().__init__(in_keys=[], out_keys=[])
         self.keep_features = keep_features
-        if reward.kind == "no_penalty" and not task.has_penalty:
-            raise ValueError(
-                f"reward 'no_penalty' is not defined for env {task.name!r}: its reward has no penalty terms"
-            )
-        if reward.program is not None:
-            unknown = set(reward.program.features) - set(task.features)
-            if unknown:
-                raise ValueError(f"the reward program uses features {sorted(unknown)} that env {task.name!r} lacks")
-        self.reward = reward
+        self.specs = list(reward) if isinstance(reward, list | tuple) else [reward]
+        for spec in self.specs:
+            check_reward(spec, task)
+        self.reward = self.specs[0]
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
-        tensordict_reset.set("original_reward", torch.zeros(*tensordict_reset.batch_size, 1))
+        shape = (*tensordict_reset.batch_size, 1)
+        tensordict_reset.set("original_reward", torch.zeros(shape, device=tensordict_reset.device))
+        zero = torch.zeros(shape, dtype=torch.float64, device=tensordict_reset.device)
+        old = tensordict.get("episode_return", None) if tensordict is not None else None
+        reset = tensordict.get("_reset", None) if tensordict is not None else None
+        ret = zero if old is None or reset is None else torch.where(reset.reshape(shape), zero, old)
+        tensordict_reset.set("episode_return", ret)
         if not self.keep_features:
             del tensordict_reset["features"]
         return tensordict_reset
@@ -75,84 +124,25 @@ class EvolvedReward(Transform):
     def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
         original = next_tensordict.get("reward")
         next_tensordict.set("original_reward", original)
-        if self.reward.kind == "no_penalty":
-            next_tensordict.set("reward", original + next_tensordict.get("reward_penalty"))
-        elif self.reward.kind == "program":
+        k, shape = len(self.specs), original.shape
+        if any(s.kind != "original" for s in self.specs):
             feats = next_tensordict.get("features")
-            prog = self.reward.program
-            values = {k: feats.get(k) for k in prog.used_features}
-            r = prog(values, batch_shape=next_tensordict.batch_size)
-            next_tensordict.set("reward", r.unsqueeze(-1).to(original.device))
+            names = {n for s in self.specs if s.program is not None for n in s.program.used_features}
+            per_slice = {n: feats.get(n).reshape(k, -1) for n in names}
+            penalty = next_tensordict.get("reward_penalty").reshape(k, -1)
+            r = rewards(self.specs, original.reshape(k, -1), penalty, per_slice)
+            next_tensordict.set("reward", r.reshape(shape))
+        prev = tensordict.get("episode_return", None)
+        value = next_tensordict.get("reward").to(torch.float64)
+        next_tensordict.set("episode_return", value if prev is None else prev + value)
         if not self.keep_features:
             del next_tensordict["features"]
         return next_tensordict
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
-        observation_spec["original_reward"] = Unbounded(
-            (*observation_spec.shape, 1), dtype=torch.float32, device=observation_spec.device
-        )
+        shape, dev = (*observation_spec.shape, 1), observation_spec.device
+        observation_spec["original_reward"] = Unbounded(shape, dtype=torch.float32, device=dev)
+        observation_spec["episode_return"] = Unbounded(shape, dtype=torch.float64, device=dev)
         if not self.keep_features:
             del observation_spec["features"]
         return observation_spec
-
-
-class EpisodeStat(Transform):
-    """Accumulate ``in_key`` over each episode into ``out_key`` (the running value; final at ``done``).
-
-    ``out_key`` is the state itself (``sum``: running sum, ``last``: last value,
-    ``mean``: running mean with a step count kept in ``_<out_key>_count``), so
-    the rollout carries one extra entry per statistic.
-
-    Args:
-        in_key: per-step value ``[*B, 1]``.
-        out_key: where the episode value is written (float64).
-        mode: ``sum``, ``mean`` or ``last``.
-        scale: factor applied to each step's value.
-    """
-
-    def __init__(self, in_key: str, out_key: str, mode: str = "sum", scale: float = 1.0):
-        if mode not in METRIC_MODES:
-            raise ValueError(f"mode {mode!r}; accepted: {list(METRIC_MODES)}")
-        super().__init__(in_keys=[in_key], out_keys=[out_key])
-        self.mode, self.scale = mode, scale
-        self._state = [out_key] + ([f"_{out_key}_count"] if mode == "mean" else [])
-
-    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
-        shape = (*tensordict_reset.batch_size, 1)
-        reset = tensordict.get("_reset", None) if tensordict is not None else None
-        for key in self._state:
-            old = tensordict.get(key, None) if tensordict is not None else None
-            zero = torch.zeros(shape, dtype=torch.float64, device=tensordict_reset.device)
-            if old is None or reset is None:
-                tensordict_reset.set(key, zero)
-            else:
-                tensordict_reset.set(key, torch.where(reset.reshape(shape), zero, old))
-        return tensordict_reset
-
-    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
-        value = next_tensordict.get(self.in_keys[0]).to(torch.float64)
-        if self.scale != 1.0:
-            value = value * self.scale
-        out_key = self.out_keys[0]
-        prev = tensordict.get(out_key, None)
-        if prev is None:
-            prev = torch.zeros_like(value)
-        count = None
-        if self.mode == "mean":
-            count = tensordict.get(self._state[1], torch.zeros_like(value)) + 1
-            next_tensordict.set(self._state[1], count)
-        next_tensordict.set(out_key, aggregate(self.mode, prev, value, count))
-        return next_tensordict
-
-    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
-        shape = (*observation_spec.shape, 1)
-        for key in self._state:
-            observation_spec[key] = Unbounded(shape, dtype=torch.float64, device=observation_spec.device)
-        return observation_spec
-
-
-class EpisodeFitness(EpisodeStat):
-    """The end-goal metric M of each episode, as ``episode_fitness`` (see :class:`revolverl.tasks.Metric`)."""
-
-    def __init__(self, metric: Metric):
-        super().__init__("metric_term", "episode_fitness", metric.mode, metric.scale)

@@ -9,7 +9,7 @@ from tensordict import TensorDictBase
 from torchrl.envs import ExplorationType, set_exploration_type
 
 from revolverl.envs.make import make_env
-from revolverl.envs.transforms import EpisodeStat, RewardSpec
+from revolverl.envs.transforms import RewardSpec
 from revolverl.rl.networks import ActorCritic
 from revolverl.tasks.base import Task
 
@@ -44,7 +44,6 @@ def evaluate(
     num_envs = min(num_envs, episodes)
     env = make_env(task, reward, num_envs=num_envs, seed=seed, keep_features=step_reward is not None)
     learned = torch.zeros(num_envs, dtype=torch.float64)
-    env.append_transform(EpisodeStat("reward_penalty", "episode_penalty"))  # control/contact costs
     # each env contributes its first episodes only, so that the set does not favour short episodes
     quota = torch.full((num_envs,), episodes // num_envs, dtype=torch.long)
     quota[: episodes % num_envs] += 1

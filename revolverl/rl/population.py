@@ -26,98 +26,24 @@ from typing import Any
 
 import numpy as np
 import torch
-from tensordict import TensorDict
 
-from revolverl.envs.make import env_class, parse_reward
-from revolverl.envs.transforms import RewardSpec
+from revolverl.envs.make import parse_reward
+from revolverl.envs.task_env import TaskEnv
+from revolverl.envs.transforms import RewardSpec, check_reward, rewards
 from revolverl.gp.program import RewardProgram
 from revolverl.rl.core import PPOCore
 from revolverl.rl.networks import ActorCritic, BatchedActorCritic, make_actor_critic
 from revolverl.rl.ppo import PPOConfig
 from revolverl.rl.record import TrainResult, episode_returns, record_population
-from revolverl.tasks.base import Task, aggregate
+from revolverl.tasks.base import Task
 
-__all__ = ["BatchedActorCritic", "PopulationEnv", "init_learners", "train_population", "train_population_until"]
+__all__ = ["init_learners", "train_population", "train_population_until"]
 
 
 def _reward_spec(program: RewardSpec | str | RewardProgram, task: Task) -> RewardSpec:
     spec = parse_reward(program, task)
-    if spec.program is not None:
-        unknown = set(spec.program.features) - set(task.features)
-        if unknown:
-            raise ValueError(f"the reward program uses features {sorted(unknown)} that env {task.name!r} lacks")
+    check_reward(spec, task)
     return spec
-
-
-class PopulationEnv:
-    """The shared env: the task's batched env stepped through its ``_step``/``_reset``, without TorchRL's wrapping.
-
-    ``EnvBase.step_and_maybe_reset`` with the episode transforms costs ~3 ms a step on CPU, four
-    times the simulator's own step; this keeps what the transforms compute (M as
-    :class:`~revolverl.envs.transforms.EpisodeFitness`, the original return as ``EpisodeStat``, with
-    :func:`~revolverl.tasks.base.aggregate`) on plain tensors, and resets finished sub-envs in place.
-
-    Args:
-        task: the task (:func:`~revolverl.envs.make.env_class` picks the env).
-        num_envs: all sub-envs (K learners times ``cfg.num_envs``).
-        seed: the env seed.
-        device: where the tensors live.
-        features: the reward features to write (those the programs read).
-    """
-
-    def __init__(self, task: Task, num_envs: int, seed: int, device: str | torch.device, features: list[str]):
-        self.base = env_class(task)(task, num_envs=num_envs, seed=seed, device=device, features=features)
-        self.n, self.device, self.metric = num_envs, self.base.device, task.metric
-        self.action_spec = self.base.action_spec
-        # a CPU env checks for finished episodes for free; elsewhere reset with a mask every step (no sync)
-        self._sync_free = self.device.type == "cpu"
-
-    def reset(self) -> torch.Tensor:
-        """Reset every sub-env; returns the observations ``[n, D]``."""
-        zero = torch.zeros(self.n, dtype=torch.float64, device=self.device)
-        self.fitness, self.original, self.count = zero, zero.clone(), zero.clone()
-        return self.base._reset(None).get("observation")
-
-    def step(self, action: torch.Tensor) -> dict[str, torch.Tensor]:
-        """One step of all sub-envs; finished ones are reset, their next first observation in ``obs``.
-
-        Returns:
-            ``next_obs`` (the step's, before any reset), ``obs`` (to act on next), ``reward`` and
-            ``penalty`` (float32 ``[n]``), ``done``, ``terminated`` (bool ``[n]``), ``fitness`` and
-            ``original_return`` (float64 ``[n]``, final at ``done``) and ``features`` (a TensorDict).
-        """
-        out = self.base._step(TensorDict({"action": action}, batch_size=[self.n], device=self.device))
-        done = out.get("done").reshape(self.n)
-        m = self.metric
-        value = out.get("metric_term").reshape(self.n).to(torch.float64) * m.scale
-        self.count = self.count + 1
-        self.fitness = aggregate(m.mode, self.fitness, value, self.count)
-        reward = out.get("reward").reshape(self.n).to(torch.float32)
-        self.original = self.original + reward.to(torch.float64)
-        step = {
-            "next_obs": out.get("observation"),
-            "reward": reward,
-            "penalty": out.get("reward_penalty").reshape(self.n),
-            "done": done,
-            "terminated": out.get("terminated").reshape(self.n),
-            "fitness": self.fitness,
-            "original_return": self.original,
-            "features": out.get("features", None),
-        }
-        obs = step["next_obs"]
-        if not self._sync_free or bool(done.any()):
-            first = self.base._reset(
-                TensorDict({"_reset": done.unsqueeze(-1)}, batch_size=[self.n], device=self.device)
-            )
-            obs = torch.where(done.unsqueeze(-1), first.get("observation"), obs)
-            self.fitness, self.original, self.count = (
-                x.masked_fill(done, 0.0) for x in (self.fitness, self.original, self.count)
-            )
-        step["obs"] = obs
-        return step
-
-    def close(self) -> None:
-        self.base.close()
 
 
 def _combined_seed(seeds: list[int]) -> int:
@@ -218,7 +144,7 @@ def _train(
     used = sorted({f for s in specs if s.program is not None for f in s.program.used_features})
     # a resumed population restarts its envs and draws on from a stream of its own
     stream = _combined_seed(seeds) if start == 0 else _combined_seed([*seeds, start])
-    env = PopulationEnv(task, k * e, seeds[0] if start == 0 else stream % 2**31, dev, used)
+    env = TaskEnv(task, k * e, seeds[0] if start == 0 else stream % 2**31, dev, used)
     acs = init_learners(task, env.action_spec[:e], cfg, seeds)
     for ac, ck in zip(acs, resume or [], strict=False):
         ac.load_state_dict(ck["model"])
@@ -234,20 +160,12 @@ def _train(
     )
     stop = iterations if until is None else min(iterations, math.ceil(until / cfg.frames_per_batch))
     running = torch.zeros(k, e, dtype=torch.float64, device=dev)  # program return of each sub-env's episode
-    obs = env.reset()
+    obs = env.reset().get("observation")
     for it in range(start, stop):
         batch, obs = _rollout(env, net, obs, k, steps, used)
         # each learner's reward, from its own program on its own slice (one call per learner per batch)
-        rewards = []
-        for j, spec in enumerate(specs):
-            r = batch["reward"][j]
-            if spec.kind == "no_penalty":
-                r = r + batch["penalty"][j]
-            elif spec.kind == "program":
-                vals = {n: batch["features"][n][j] for n in spec.program.used_features}
-                r = spec.program(vals, batch_shape=(e, steps)).to(dev, torch.float32)
-            rewards.append(r)
-        reward, done = torch.stack(rewards), batch["done"]  # [K, E, T]
+        reward = rewards(specs, batch["reward"], batch["penalty"], batch["features"])  # [K, E, T]
+        done = batch["done"]
         ret, running = episode_returns(reward, done, running)
         record_population(results, done, batch["fitness"], batch["original_return"], ret)
         core.learn(it / iterations, batch["obs"], batch["action"], batch["log_prob"], batch["next_obs"], reward, done,
@@ -278,29 +196,33 @@ def _resume_iteration(resume: list[dict[str, Any]] | None, k: int) -> int:
 
 @torch.no_grad()
 def _rollout(
-    env: PopulationEnv, net: BatchedActorCritic, obs: torch.Tensor, k: int, steps: int, features: list[str]
+    env: TaskEnv, net: BatchedActorCritic, obs: torch.Tensor, k: int, steps: int, features: list[str]
 ) -> tuple[dict, torch.Tensor]:
-    """``steps`` steps of all sub-envs; returns the batch as ``[K, E, T, ...]`` tensors and the next observations."""
-    e = env.n // k
-    keys = ("next_obs", "reward", "penalty", "done", "terminated", "fitness", "original_return")
-    rec: dict[str, list[torch.Tensor]] = {n: [] for n in ("obs", "action", "log_prob", *keys)}
-    feats: dict[str, list[torch.Tensor]] = {n: [] for n in features}
+    """``steps`` lean steps of all sub-envs; the batch as ``[K, E, T, ...]`` tensors, and the next observations."""
+    n = env.num_envs
+    e = n // k
+    keys = {"reward": "reward", "penalty": "reward_penalty", "done": "done", "terminated": "terminated",
+            "fitness": "episode_fitness", "original_return": "episode_original_return"}  # fmt: skip
+    rec: dict[str, list[torch.Tensor]] = {m: [] for m in ("obs", "action", "log_prob", "next_obs", *keys)}
+    feats: dict[str, list[torch.Tensor]] = {f: [] for f in features}
     for _ in range(steps):
         dist = net.dist(net.norm(obs.reshape(k, e, -1)))
         action = dist.sample()
         rec["obs"].append(obs)
-        rec["action"].append(action.reshape(env.n, *action.shape[2:]))
-        rec["log_prob"].append(dist.log_prob(action).reshape(env.n))
-        out = env.step(rec["action"][-1])
-        for key in keys:
-            rec[key].append(out[key])
-        for n in features:
-            feats[n].append(out["features"].get(n))
-        obs = out["obs"]
+        rec["action"].append(action.reshape(n, *action.shape[2:]))
+        rec["log_prob"].append(dist.log_prob(action).reshape(n))
+        out, next_obs = env.step_and_reset(rec["action"][-1])
+        rec["next_obs"].append(out.get("observation"))
+        for mine, theirs in keys.items():
+            rec[mine].append(out.get(theirs).reshape(n))
+        out_feats = out.get("features")
+        for f in features:
+            feats[f].append(out_feats.get(f))
+        obs = next_obs
 
     def stacked(xs: list[torch.Tensor]) -> torch.Tensor:  # [T, K*E, ...] -> [K, E, T, ...] (a collector's layout)
         return torch.stack(xs).reshape(steps, k, e, *xs[0].shape[1:]).movedim(0, 2)
 
     batch = {key: stacked(v) for key, v in rec.items()}
-    batch["features"] = {n: stacked(v) for n, v in feats.items()}
+    batch["features"] = {f: stacked(v) for f, v in feats.items()}
     return batch, obs

@@ -5,7 +5,7 @@ A task turns a batch of raw gymnasium transitions (s, a, s', info) into:
 * the policy's observation (float32),
 * named reward features, each ``float`` or ``bool`` (what reward programs read),
 * the per-step term of the end-goal metric M, aggregated per episode by
-  :class:`revolverl.envs.EpisodeFitness` (``sum``, ``mean`` or ``last``, times ``scale``),
+  the task env (:class:`revolverl.envs.TaskEnv`: ``sum``, ``mean`` or ``last``, times ``scale``),
 * the penalty terms that the ``no_penalty`` variant of the original reward removes.
 """
 
@@ -107,6 +107,12 @@ class Task:
         # the passive env checker costs ~0.08 ms on every step; these envs are gymnasium's own
         return gym.make(self.env_id, max_episode_steps=self.max_episode_steps, disable_env_checker=True, **kw)
 
+    @property
+    def simulator(self) -> str:
+        """The name, in :data:`revolverl.envs.simulators.SIMULATORS`, of what steps this task's envs:
+        ``gym`` (gymnasium envs, one per sub-env) unless a task says otherwise."""
+        return "gym"
+
     # ----- what subclasses define -----
     @property
     def obs_names(self) -> list[str]:
@@ -188,7 +194,8 @@ class Task:
     # ----- assembled from the above -----
     @property
     def features(self) -> dict[str, type]:
-        """Feature schema, name to ``float``/``bool``: what ``make_pset`` and ``RewardProgram`` take."""
+        """Feature schema, name to ``float``/``bool``: what ``make_pset`` and ``RewardProgram`` take (computed
+        on tensors by :class:`revolverl.envs.FeaturePlan`)."""
         out: dict[str, type] = {}
         for name in self.obs_names:
             out[name] = bool if name in self.bool_obs else float
@@ -198,23 +205,6 @@ class Task:
         for name in self.action_names:
             out[name] = bool if self.discrete_actions else float
         out.update(self.info_features)
-        return out
-
-    def step_features(self, b: StepBatch) -> dict[str, np.ndarray]:
-        """Named feature arrays ``[E]`` for a batch of transitions."""
-        out: dict[str, np.ndarray] = {}
-        for j, name in enumerate(self.obs_names):
-            out[name] = b.obs[:, j] != 0 if name in self.bool_obs else b.obs[:, j]
-        if self.prev_features:
-            for j, name in enumerate(self.obs_names):
-                out[f"prev_{name}"] = b.obs_prev[:, j] != 0 if name in self.bool_obs else b.obs_prev[:, j]
-        if self.discrete_actions:
-            for k, name in enumerate(self.action_names):
-                out[name] = b.action == k
-        else:
-            for k, name in enumerate(self.action_names):
-                out[name] = b.action[:, k]
-        out.update(self.info_values(b))
         return out
 
 

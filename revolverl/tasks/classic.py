@@ -15,6 +15,11 @@ class CartPoleTask(Task):
     """CartPole: M is the number of steps balanced."""
 
     @property
+    def simulator(self) -> str:
+        """``cartpole`` (the native batched simulator) with option ``native`` (the default), else ``gym``."""
+        return "cartpole" if self.options.get("native", False) else "gym"
+
+    @property
     def obs_names(self) -> list[str]:
         return ["cart_position", "cart_velocity", "pole_angle", "pole_angular_velocity"]
 
@@ -36,7 +41,7 @@ class CartPoleTask(Task):
 
 @register("cartpole")
 def cartpole(native: bool = True, **kw) -> Task:
-    """CartPole-v1; ``native`` (default) steps :class:`revolverl.envs.native.CartPoleSim`, ``False`` gymnasium."""
+    """CartPole-v1; ``native`` (default) steps the native simulator (``CartPoleSim``), ``False`` gymnasium envs."""
     kw.setdefault("prev_features", True)
     native_options("cartpole", native, kw)
     return CartPoleTask(

@@ -24,6 +24,23 @@ from revolverl.tasks.base import Metric, StepBatch, Task, register
 # mjtJoint: free=0, ball=1, slide=2, hinge=3
 _FREE = 0
 
+_COMMON = (
+    "frame_skip",
+    "forward_reward_weight",
+    "ctrl_cost_weight",
+    "reset_noise_scale",
+    "exclude_current_positions_from_observation",
+)
+_HEALTHY = ("healthy_reward", "terminate_when_unhealthy", "healthy_z_range", "healthy_angle_range")
+# The envs whose step revolverl.envs.simulators.mujoco.MujocoSim vectorises (bit-identical to gymnasium's):
+# env id -> (healthy check: "state" (Hopper: z, angle and every state entry), "z_angle" (Walker2d) or ""
+# (none); qvel clipped to [-10, 10] in the observation; the env_kwargs the vectorised step reproduces)
+BATCHED_PHYSICS: dict[str, tuple[str, bool, frozenset[str]]] = {
+    "Hopper-v5": ("state", True, frozenset((*_COMMON, *_HEALTHY, "healthy_state_range"))),
+    "Walker2d-v5": ("z_angle", True, frozenset(_COMMON + _HEALTHY)),
+    "HalfCheetah-v5": ("", False, frozenset(_COMMON)),
+}
+
 
 @functools.cache
 def _model_layout(env_id: str) -> tuple[tuple[str, ...], tuple[str, ...], int]:
@@ -70,6 +87,15 @@ class MujocoTask(Task):
     def __post_init__(self):
         if self.healthy and not self.env_kwargs.get("terminate_when_unhealthy", True):
             raise ValueError(f"env {self.name!r}: is_healthy is read from termination; keep terminate_when_unhealthy")
+
+    @property
+    def simulator(self) -> str:
+        """``mujoco`` (batched physics) where ``BATCHED_PHYSICS`` reproduces the env and option
+        ``batched_physics`` is on (the default), else ``gym``; a subclass may decode or read the env
+        differently, so it gets ``gym``."""
+        batched = self.options.get("batched_physics", True) and type(self) is MujocoTask
+        kind = BATCHED_PHYSICS.get(self.env_id) if isinstance(self.env_id, str) else None
+        return "mujoco" if batched and kind is not None and set(self.env_kwargs) <= kind[2] else "gym"
 
     @property
     def _layout(self):
@@ -137,7 +163,7 @@ def physics_options(name: str, kw: dict) -> None:
     """Move the batched-physics switches out of a factory's ``kw`` into the task's ``options``.
 
     ``batched_physics`` (bool, default true): step the sub-envs with
-    :class:`revolverl.envs.mujoco_batch.MujocoTaskEnv` where it supports the task; ``physics_threads``
+    :class:`revolverl.envs.simulators.mujoco.MujocoSim` where it supports the task; ``physics_threads``
     (int >= 0, default 0: the usable cores, at most 8): its thread count. Absent keys stay absent.
 
     Raises:

@@ -32,6 +32,11 @@ class TaxiTask(Task):
     """
 
     @property
+    def simulator(self) -> str:
+        """``taxi`` (the native batched simulator) with option ``native`` (the default), else ``gym``."""
+        return "taxi" if self.options.get("native", False) else "gym"
+
+    @property
     def obs_names(self) -> list[str]:
         return ["taxi_row", "taxi_col", "passenger_loc", "destination", "passenger_in_taxi"]
 
@@ -73,7 +78,7 @@ class TaxiTask(Task):
 
 @register("taxi")
 def taxi(native: bool = True, **kw) -> Task:
-    """Taxi-v4; ``native`` (default) steps :class:`revolverl.envs.native.TaxiSim`, ``False`` gymnasium envs."""
+    """Taxi-v4; ``native`` (default) steps the native simulator (``TaxiSim``), ``False`` gymnasium envs."""
     kw.setdefault("prev_features", True)
     native_options("taxi", native, kw)
     return TaxiTask(
@@ -88,6 +93,11 @@ def taxi(native: bool = True, **kw) -> Task:
 @dataclass
 class BlackjackTask(Task):
     """Blackjack: M is +1 for a win, -1 for a loss, 0 for a draw (the final reward of a hand)."""
+
+    @property
+    def simulator(self) -> str:
+        """``blackjack`` (the native batched simulator) with option ``native`` (the default), else ``gym``."""
+        return "blackjack" if self.options.get("native", False) else "gym"
 
     @property
     def obs_names(self) -> list[str]:
@@ -128,7 +138,7 @@ class BlackjackTask(Task):
 
 @register("blackjack")
 def blackjack(native: bool = True, **kw) -> Task:
-    """Blackjack-v1; ``native`` (default) steps :class:`revolverl.envs.native.BlackjackSim`, ``False`` gymnasium."""
+    """Blackjack-v1; ``native`` (default) steps the native simulator (``BlackjackSim``), ``False`` gymnasium envs."""
     kw.setdefault("prev_features", True)
     native_options("blackjack", native, kw)
     return BlackjackTask(

@@ -7,7 +7,7 @@ import functools
 import numpy as np
 import torch
 
-from revolverl.envs.native.base import NativeSim, env_options
+from revolverl.envs.simulators.native.base import NativeSim, env_options
 from revolverl.tasks.base import Task
 
 N_STATES, N_ACTIONS = 500, 6
@@ -39,8 +39,8 @@ def taxi_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 class TaxiSim(NativeSim):
     """Taxi-v4 (default options): state is the gymnasium state index, int64 ``[E]`` in ``self.s``."""
 
-    def __init__(self, task: Task, num_envs: int, device: torch.device, generator: torch.Generator):
-        super().__init__(task, num_envs, device, generator)
+    def __init__(self, task: Task, num_envs: int, seed: int, device: torch.device):
+        super().__init__(task, num_envs, seed, device)
         if env_options(task):
             raise ValueError(f"env {task.name!r}: the native simulator reproduces {task.env_id}'s default options only")
         nxt, rew, term, cdf = taxi_tables()
@@ -62,7 +62,7 @@ class TaxiSim(NativeSim):
         self.decode_table = torch.as_tensor(table, device=self.device)
         self.s = torch.zeros(num_envs, dtype=torch.int64, device=self.device)
 
-    def reset(self, mask: torch.Tensor | None = None) -> None:
+    def draw(self, mask: torch.Tensor | None) -> None:
         if self.initial_support is not None:
             k = torch.randint(len(self.initial_support), (self.num_envs,), generator=self.generator, device=self.device)
             new = self.initial_support[k]
@@ -71,7 +71,7 @@ class TaxiSim(NativeSim):
             new = torch.searchsorted(self.initial_cdf, u, right=True).clamp_(max=N_STATES - 1)
         self.s = self._where(mask, new, self.s)
 
-    def step(self, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def transition(self, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         idx = self.s * N_ACTIONS + action
         self.s = self.next_table[idx]
         return self.reward_table[idx], self.terminated_table[idx]

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import torch
 
-from revolverl.envs.native.base import NativeSim, env_options
+from revolverl.envs.simulators.native.base import NativeSim, env_options
 from revolverl.tasks.base import Task
 
 # gymnasium's CartPoleEnv constants, computed the same way
@@ -34,8 +34,8 @@ class CartPoleSim(NativeSim):
     own are used: the state then agrees to within rounding, not bit for bit.
     """
 
-    def __init__(self, task: Task, num_envs: int, device: torch.device, generator: torch.Generator):
-        super().__init__(task, num_envs, device, generator)
+    def __init__(self, task: Task, num_envs: int, seed: int, device: torch.device):
+        super().__init__(task, num_envs, seed, device)
         if env_options(task):
             raise ValueError(f"env {task.name!r}: the native simulator reproduces {task.env_id}'s default options only")
         zeros = torch.zeros(num_envs, dtype=torch.float64, device=self.device)
@@ -60,7 +60,7 @@ class CartPoleSim(NativeSim):
         self.x, self.x_dot, self.theta, self.theta_dot = (c.clone() for c in value.unbind(1))
         self.terminated_before = torch.zeros_like(self.terminated_before)
 
-    def reset(self, mask: torch.Tensor | None = None) -> None:
+    def draw(self, mask: torch.Tensor | None) -> None:
         # gymnasium: np_random.uniform(-0.05, 0.05, size=(4,)), i.e. low + (high - low) * u
         names = ("x", "x_dot", "theta", "theta_dot")
         if mask is not None and self._cpu:
@@ -82,7 +82,7 @@ class CartPoleSim(NativeSim):
             return torch.from_numpy(np.cos(a)), torch.from_numpy(np.sin(a))
         return torch.cos(theta), torch.sin(theta)
 
-    def step(self, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def transition(self, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         x, x_dot, theta, theta_dot = self.x, self.x_dot, self.theta, self.theta_dot
         force = torch.where(action == 1, FORCE_MAG, -FORCE_MAG).to(torch.float64)
         costheta, sintheta = self._cos_sin(theta)

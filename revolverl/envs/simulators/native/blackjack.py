@@ -6,7 +6,7 @@ from collections.abc import Callable
 
 import torch
 
-from revolverl.envs.native.base import NativeSim, env_options
+from revolverl.envs.simulators.native.base import NativeSim, env_options
 from revolverl.tasks.base import Task
 
 # gymnasium's deck: ace (1), 2-9, and four cards worth 10, drawn uniformly with replacement
@@ -47,8 +47,8 @@ class BlackjackSim(NativeSim):
             only where the mask is set). Default: uniform draws from the deck with ``generator``.
     """
 
-    def __init__(self, task: Task, num_envs: int, device: torch.device, generator: torch.Generator):
-        super().__init__(task, num_envs, device, generator)
+    def __init__(self, task: Task, num_envs: int, seed: int, device: torch.device):
+        super().__init__(task, num_envs, seed, device)
         options = env_options(task, accepted=("natural", "sab"))
         # as gymnasium: sab (Blackjack-v1's registered default) overrides natural
         self.sab = bool(options.get("sab", False))
@@ -76,7 +76,7 @@ class BlackjackSim(NativeSim):
         m = mask.to(torch.int64)
         return total + card * m, count + m, ace | (mask & (card == 1))
 
-    def reset(self, mask: torch.Tensor | None = None) -> None:
+    def draw(self, mask: torch.Tensor | None) -> None:
         m = torch.ones(self.num_envs, dtype=torch.bool, device=self.device) if mask is None else mask
         # gymnasium deals the dealer's two cards (the first one shows), then the player's two
         c = self.card_source(m, 4)
@@ -94,7 +94,7 @@ class BlackjackSim(NativeSim):
         # an ace and a ten as the only two cards
         return (count == 2) & ace & (total == 11)
 
-    def step(self, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def transition(self, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         hit = action == 1
         self.player_sum, self.player_cards, self.player_ace = self._hit(
             hit, self.player_sum, self.player_cards, self.player_ace

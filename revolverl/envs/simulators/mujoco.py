@@ -1,4 +1,4 @@
-"""``MujocoTaskEnv``: a :class:`~revolverl.envs.batched.TaskEnv` whose MuJoCo sub-envs are stepped in batch.
+"""``MujocoSim``: a :class:`~revolverl.envs.simulators.gym.GymSim` whose MuJoCo sub-envs are stepped in batch.
 
 Gymnasium's ``env.step`` costs ~290 us on Hopper-v5, of which only ~165 us is physics; the
 rest is Python (wrappers, info dicts, reading the info back). Here the physics runs on each
@@ -7,11 +7,11 @@ sub-env's own ``MjData`` exactly as gymnasium's ``MujocoEnv._step_mujoco_simulat
 (the bindings release the GIL inside MuJoCo calls), and what the env's ``step`` returns
 (observation, reward, termination, info) is computed once for all sub-envs with numpy, from
 the parameters read off the gymnasium env objects. The result is bit-identical to
-:class:`TaskEnv`. Resets stay gymnasium's own ``env.reset(seed=...)``.
+:class:`GymSim`'s. Resets stay gymnasium's own ``env.reset(seed=...)``.
 
-Supported: Hopper-v5, Walker2d-v5 and HalfCheetah-v5 (forward reward, control cost and, for the
-first two, the healthy check), with the ``env_kwargs`` the vectorised step reproduces; see
-:func:`supports`.
+Supported: the envs of :data:`revolverl.tasks.mujoco.BATCHED_PHYSICS` (Hopper-v5, Walker2d-v5 and
+HalfCheetah-v5: forward reward, control cost and, for the first two, the healthy check), with the
+``env_kwargs`` the vectorised step reproduces; a task declares it (``MujocoTask.simulator``).
 """
 
 from __future__ import annotations
@@ -26,43 +26,14 @@ import mujoco
 import numpy as np
 import torch
 from gymnasium.wrappers import OrderEnforcing, TimeLimit
-from tensordict import TensorDictBase
 
-from revolverl.envs.batched import TaskEnv
+from revolverl.envs.simulators.base import SimStep
+from revolverl.envs.simulators.gym import GymSim
 from revolverl.tasks.base import StepBatch, Task
-from revolverl.tasks.mujoco import MujocoTask
+from revolverl.tasks.mujoco import BATCHED_PHYSICS
 
-_COMMON = (
-    "frame_skip",
-    "forward_reward_weight",
-    "ctrl_cost_weight",
-    "reset_noise_scale",
-    "exclude_current_positions_from_observation",
-)
-_HEALTHY = ("healthy_reward", "terminate_when_unhealthy", "healthy_z_range", "healthy_angle_range")
-# env id -> (healthy check: "state" (Hopper: z, angle and every state entry), "z_angle" (Walker2d) or ""
-# (none); qvel clipped to [-10, 10] in the observation; the env_kwargs the vectorised step reproduces)
-_KINDS: dict[str, tuple[str, bool, frozenset[str]]] = {
-    "Hopper-v5": ("state", True, frozenset((*_COMMON, *_HEALTHY, "healthy_state_range"))),
-    "Walker2d-v5": ("z_angle", True, frozenset(_COMMON + _HEALTHY)),
-    "HalfCheetah-v5": ("", False, frozenset(_COMMON)),
-}
 MAX_THREADS = 8
 CHUNKS_PER_THREAD = 4  # threads pull chunks as they finish: a core taken by another process slows none long
-
-
-def supports(task: Task) -> bool:
-    """Whether :class:`MujocoTaskEnv` reproduces ``task``'s gymnasium env exactly.
-
-    True for a plain :class:`~revolverl.tasks.mujoco.MujocoTask` (a subclass may decode or read
-    the env differently) of Hopper-v5, Walker2d-v5 or HalfCheetah-v5 whose ``env_kwargs`` are all
-    ones the vectorised step reads off the env (reward weights, healthy ranges, frame skip, reset
-    noise, ``exclude_current_positions_from_observation``); False otherwise (e.g. ``xml_file``,
-    ``render_mode``).
-    """
-    if type(task) is not MujocoTask or not isinstance(task.env_id, str) or task.env_id not in _KINDS:
-        return False
-    return set(task.env_kwargs) <= _KINDS[task.env_id][2]
 
 
 def default_threads() -> int:
@@ -90,13 +61,13 @@ def _unwrap(env: gym.Env) -> tuple[gym.Env, OrderEnforcing | None, int | None]:
         elif isinstance(env, OrderEnforcing):
             order = env
         else:
-            raise ValueError(f"MujocoTaskEnv: wrapper {type(env).__name__} is not reproduced by the batched step")
+            raise ValueError(f"MujocoSim: wrapper {type(env).__name__} is not reproduced by the batched step")
         env = env.env
     return env, order, limit
 
 
-class MujocoTaskEnv(TaskEnv):
-    """:class:`TaskEnv` with batched physics and a vectorised step, for tasks :func:`supports` accepts.
+class MujocoSim(GymSim):
+    """:class:`GymSim` with batched physics and a vectorised step, for the envs of ``BATCHED_PHYSICS``.
 
     Args:
         task: the task.
@@ -108,29 +79,18 @@ class MujocoTaskEnv(TaskEnv):
             (> 0), else :func:`default_threads`. Never more than ``num_envs``.
 
     Raises:
-        ValueError: ``supports(task)`` is False, or ``threads < 1``.
+        ValueError: the env is not one of ``BATCHED_PHYSICS``, or ``threads < 1``.
     """
 
-    def __init__(
-        self,
-        task: Task,
-        num_envs: int = 1,
-        seed: int = 0,
-        device: str | torch.device = "cpu",
-        features: list[str] | None = None,
-        threads: int | None = None,
-    ):
-        if not supports(task):
-            raise ValueError(
-                f"env {task.name!r}: MujocoTaskEnv supports MuJoCo tasks of {sorted(_KINDS)} with env_kwargs "
-                f"among their reward/health/frame-skip/reset options; got {task.env_id!r}, {sorted(task.env_kwargs)}"
-            )
+    def __init__(self, task: Task, num_envs: int, seed: int, device: torch.device, threads: int | None = None):
+        if task.env_id not in BATCHED_PHYSICS:
+            raise ValueError(f"env {task.name!r}: batched physics has {sorted(BATCHED_PHYSICS)}; got {task.env_id!r}")
         if threads is None:
             threads = int(task.options.get("physics_threads", 0)) or default_threads()
         if threads < 1:
             raise ValueError(f"threads={threads}: need at least 1")
-        self._pool = None  # before TaskEnv's __init__: close() may run if it fails
-        super().__init__(task, num_envs=num_envs, seed=seed, device=device, features=features)
+        self._pool = None  # before GymSim's __init__: close() may run if it fails
+        super().__init__(task, num_envs, seed, device)
         unwrapped = [_unwrap(env) for env in self.envs]
         self._sims = [u[0].unwrapped for u in unwrapped]
         self._orders = [u[1] for u in unwrapped]
@@ -138,7 +98,7 @@ class MujocoTaskEnv(TaskEnv):
         self._all_reset = False
         sim = self._sims[0]  # every sub-env is made with the same kwargs: one holds the parameters
         self._sim = sim
-        self._healthy_kind, self._clip_qvel, _ = _KINDS[task.env_id]
+        self._healthy_kind, self._clip_qvel, _ = BATCHED_PHYSICS[task.env_id]
         self._models = [s.model for s in self._sims]
         self._datas = [s.data for s in self._sims]
         self._init_z = np.array([s.init_qpos[1] for s in self._sims])
@@ -196,8 +156,8 @@ class MujocoTaskEnv(TaskEnv):
             ok &= np.all((lo < state) & (state < hi), axis=1)
         return ok
 
-    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        action = tensordict.get("action").detach().cpu().numpy()
+    def step(self, action: torch.Tensor, elapsed: torch.Tensor) -> SimStep:
+        action = action.detach().cpu().numpy()
         n, sim = self.num_envs, self._sim
         if action.shape != (n, sim.model.nu):
             raise ValueError(f"action shape {action.shape}: expected {(n, sim.model.nu)}")
@@ -228,19 +188,19 @@ class MujocoTaskEnv(TaskEnv):
             reward = forward - ctrl_cost
             terminated = np.zeros(n, dtype=bool)
         reward = np.asarray(reward, dtype=np.float64)
-        self._elapsed += 1
-        truncated = np.zeros(n, dtype=bool) if self._limit is None else self._elapsed >= self._limit
+        steps = elapsed.cpu().numpy()
+        truncated = np.zeros(n, dtype=bool) if self._limit is None else steps >= self._limit
         # what task.read_info gives: float values, 0.0 for keys the env's info lacks
         info_prev = self._info
         self._info = {k: np.array(info[k], dtype=np.float64) if k in info else np.zeros(n) for k in self.task.info_keys}
         obs_prev = self._obs
         self._raw = raw  # rows replaced in place by _reset
         self._obs = self.task.decode(self._raw)
-        b = StepBatch(obs_prev, action, self._obs, reward, terminated, truncated, self._info, info_prev, self._elapsed)
-        return self._output(b, reward, terminated, truncated)
+        b = StepBatch(obs_prev, action, self._obs, reward, terminated, truncated, self._info, info_prev, steps)
+        return self.sim_step(b)
 
-    def close(self, *, raise_if_closed: bool = True) -> None:
+    def close(self) -> None:
         if self._pool is not None:
             self._pool.shutdown(wait=True)
             self._pool = None
-        super().close(raise_if_closed=raise_if_closed)
+        super().close()

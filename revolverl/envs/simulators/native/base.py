@@ -1,4 +1,4 @@
-"""What a native batched simulator provides to :class:`~revolverl.envs.native.NativeTaskEnv`."""
+"""The native simulators' common part: torch state, a generator, and the :class:`Simulator` step."""
 
 from __future__ import annotations
 
@@ -7,36 +7,50 @@ from typing import Any
 import gymnasium as gym
 import torch
 
+from revolverl.envs.simulators.base import SimStep, Simulator
 from revolverl.tasks.base import Task
 
 
-class NativeSim:
+class NativeSim(Simulator):
     """The whole state of ``num_envs`` envs of one task as torch tensors on ``device``.
 
-    Subclasses reproduce one gymnasium env (without its time limit, which the env
-    wrapper applies) and compute in torch what the task computes in numpy from the
-    raw gymnasium observations: the policy observation, the decoded observation
-    features (columns of ``task.decode``, in ``task.obs_names`` order) and the
-    per-step metric term.
+    Subclasses reproduce one gymnasium env (without its time limit, which the task env
+    applies) and compute in torch what the task computes in numpy from the raw gymnasium
+    observations: the policy observation, the decoded observation features (columns of
+    ``task.decode``, in ``task.obs_names`` order) and the per-step metric term. None of the
+    native tasks has info features or penalty terms.
 
     Args:
         task: the task this simulator stands in for.
         num_envs: envs simulated together.
+        seed: seed of the ``torch.Generator`` (on ``device``) that draws initial states (and
+            Blackjack's cards); only the randomness differs from gymnasium's envs.
         device: where the state lives.
-        generator: the source of randomness (on ``device``).
     """
 
-    def __init__(self, task: Task, num_envs: int, device: torch.device, generator: torch.Generator):
-        self.task = task
-        self.num_envs = num_envs
-        self.device = torch.device(device)
-        self.generator = generator
+    def __init__(self, task: Task, num_envs: int, seed: int, device: torch.device):
+        super().__init__(task, num_envs, seed, device)
+        self.generator = torch.Generator(device=self.device)
+        self.generator.manual_seed(int(seed))
 
-    def reset(self, mask: torch.Tensor | None = None) -> None:
+    def set_seed(self, seed: int) -> None:
+        self.generator.manual_seed(int(seed))
+
+    def reset(self, mask: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        self.draw(mask)
+        return {}
+
+    def step(self, action: torch.Tensor, elapsed: torch.Tensor) -> SimStep:
+        reward, terminated = self.transition(action.to(self.device, torch.int64).reshape(self.num_envs))
+        no = torch.zeros_like(terminated)
+        penalty = torch.zeros(self.num_envs, device=self.device)
+        return SimStep(reward, terminated, no, self.metric_term(reward, terminated, elapsed), penalty, {})
+
+    def draw(self, mask: torch.Tensor | None) -> None:
         """Draw a fresh initial state for the envs where ``mask`` (bool ``[E]``) is set, all when ``None``."""
         raise NotImplementedError
 
-    def step(self, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def transition(self, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Apply ``action`` (int64 ``[E]``); return the reward (float32 ``[E]``) and terminated (bool ``[E]``)."""
         raise NotImplementedError
 

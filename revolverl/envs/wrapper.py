@@ -1,0 +1,73 @@
+"""Use an evolved reward outside TorchRL: a gymnasium wrapper for SB3, CleanRL and friends.
+
+The wrapped env is stepped through the task env (:class:`~revolverl.envs.task_env.TaskEnv` over
+:class:`~revolverl.envs.simulators.GymSim` of that one env), so the features, the end-goal
+metric and the reward are computed by the same code as in training.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import torch
+from tensordict import TensorDict
+
+from revolverl import tasks
+from revolverl.envs.simulators.gym import GymSim
+from revolverl.envs.task_env import TaskEnv
+from revolverl.envs.transforms import RewardSpec, check_reward, rewards
+from revolverl.gp.program import RewardProgram
+from revolverl.tasks.base import Task
+
+
+class EvolvedRewardWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """Replace a task env's reward by a reward program.
+
+    Every step's ``info`` gets ``original_reward`` (the env's own reward); the step that ends
+    an episode also gets ``episode_fitness`` (the task's end-goal metric M of that episode).
+    The constructor's arguments are recorded (``env.spec`` re-creates the wrapper).
+
+    Args:
+        env: a gymnasium env of the task (e.g. ``gym.make("Hopper-v5")``).
+        program: the reward program.
+        task: the task, or its registry name.
+
+    Examples:
+        >>> import gymnasium as gym
+        >>> from revolverl.gp import RewardProgram
+        >>> program = RewardProgram.from_string("mul(pole_angle, -1.0)", tasks.get("cartpole").features)
+        >>> env = EvolvedRewardWrapper(gym.make("CartPole-v1"), program, "cartpole")
+        >>> obs, info = env.reset(seed=0)
+        >>> obs, reward, terminated, truncated, info = env.step(1)
+        >>> reward == -float(obs[2]), info["original_reward"]
+        (True, 1.0)
+    """
+
+    def __init__(self, env: gym.Env, program: RewardProgram, task: Task | str):
+        gym.utils.RecordConstructorArgs.__init__(self, program=program, task=task)
+        gym.Wrapper.__init__(self, env)
+        self.task = tasks.get(task) if isinstance(task, str) else task
+        self.program = program
+        self.spec_ = RewardSpec("program", program)
+        check_reward(self.spec_, self.task)
+        sim = GymSim(self.task, 1, 0, torch.device("cpu"), envs=[env])
+        self.task_env = TaskEnv(self.task, 1, features=program.used_features, sim=sim)
+
+    def reset(self, **kwargs: Any):
+        self.task_env._reset(None, **kwargs)
+        obs, _, _, _, info = self.task_env.sim.last[0]
+        return obs, info
+
+    def step(self, action):
+        te = self.task_env
+        act = torch.as_tensor(action).reshape(te.action_spec.shape)
+        out = te._step(TensorDict({"action": act}, batch_size=[1]))
+        obs, reward, terminated, truncated, info = te.sim.last[0]
+        feats = {n: out.get(("features", n)).reshape(1, 1) for n in self.program.used_features}
+        new = rewards([self.spec_], out.get("reward").reshape(1, 1), out.get("reward_penalty").reshape(1, 1), feats)
+        info = dict(info)
+        info["original_reward"] = float(reward)
+        if terminated or truncated:
+            info["episode_fitness"] = float(out.get("episode_fitness"))
+        return obs, float(new), terminated, truncated, info
