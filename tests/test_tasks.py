@@ -76,7 +76,7 @@ def test_taxi_optimal_route_scores_time_limit_minus_route_length():
     task = tasks.get("taxi", native=False)  # reads the gymnasium env's state
     tenv = make_env(task, "original", num_envs=1, seed=3)
     td = tenv.reset()
-    gym_env = tenv.base_env.envs[0].unwrapped
+    gym_env = tenv.base_env.sim.envs[0].unwrapped
     start = int(gym_env.s)
     # breadth-first search over the env's own transition table for the shortest delivering route
     P = gym_env.P
@@ -116,7 +116,7 @@ def test_taxi_undelivered_scores_zero_and_decode_matches_gymnasium():
     td = env.rollout(200, policy=Fixed(torch.zeros(2, dtype=torch.long)))  # always south
     assert td["next", "done"][:, -1].all()
     assert (_done_values(td) == 0).all()
-    gym_env = env.base_env.envs[0].unwrapped
+    gym_env = env.base_env.sim.envs[0].unwrapped
     for s in range(0, 500, 7):
         assert list(task.decode([s])[0, :4].astype(int)) == list(gym_env.decode(s))
 
@@ -148,7 +148,7 @@ def test_forward_distance_equals_env_x_positions():
     task = tasks.get("hopper")
     env = make_env(task, "original", num_envs=1, seed=0)
     td = env.reset()
-    data = env.base_env.envs[0].unwrapped.data
+    data = env.base_env.sim.envs[0].unwrapped.data
     x0 = float(data.qpos[0])
     torch.manual_seed(0)
     for _ in range(1000):  # random actions: the hopper falls long before the time limit
