@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -107,11 +107,14 @@ class Task:
         # the passive env checker costs ~0.08 ms on every step; these envs are gymnasium's own
         return gym.make(self.env_id, max_episode_steps=self.max_episode_steps, disable_env_checker=True, **kw)
 
+    #: the native simulator of the task's env, if it has one (``taxi``, ``blackjack``, ``cartpole``)
+    native_simulator: ClassVar[str] = ""
+
     @property
     def simulator(self) -> str:
-        """The name, in :data:`revolverl.envs.simulators.SIMULATORS`, of what steps this task's envs:
-        ``gym`` (gymnasium envs, one per sub-env) unless a task says otherwise."""
-        return "gym"
+        """The name, in :data:`revolverl.envs.simulators.SIMULATORS`, of what steps this task's envs: its
+        ``native_simulator`` with option ``native``, else ``gym`` (gymnasium envs, one per sub-env)."""
+        return self.native_simulator if self.native_simulator and self.options.get("native", False) else "gym"
 
     # ----- what subclasses define -----
     @property

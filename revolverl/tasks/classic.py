@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -14,10 +15,7 @@ from revolverl.tasks.toy_text import native_options
 class CartPoleTask(Task):
     """CartPole: M is the number of steps balanced."""
 
-    @property
-    def simulator(self) -> str:
-        """``cartpole`` (the native batched simulator) with option ``native`` (the default), else ``gym``."""
-        return "cartpole" if self.options.get("native", False) else "gym"
+    native_simulator: ClassVar[str] = "cartpole"
 
     @property
     def obs_names(self) -> list[str]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -31,10 +32,7 @@ class TaxiTask(Task):
     ``passenger_loc`` 4 means the passenger is in the taxi (also the bool ``passenger_in_taxi``).
     """
 
-    @property
-    def simulator(self) -> str:
-        """``taxi`` (the native batched simulator) with option ``native`` (the default), else ``gym``."""
-        return "taxi" if self.options.get("native", False) else "gym"
+    native_simulator: ClassVar[str] = "taxi"
 
     @property
     def obs_names(self) -> list[str]:
@@ -94,10 +92,7 @@ def taxi(native: bool = True, **kw) -> Task:
 class BlackjackTask(Task):
     """Blackjack: M is +1 for a win, -1 for a loss, 0 for a draw (the final reward of a hand)."""
 
-    @property
-    def simulator(self) -> str:
-        """``blackjack`` (the native batched simulator) with option ``native`` (the default), else ``gym``."""
-        return "blackjack" if self.options.get("native", False) else "gym"
+    native_simulator: ClassVar[str] = "blackjack"
 
     @property
     def obs_names(self) -> list[str]:
