@@ -85,8 +85,7 @@ def train_population(
     Args:
         task: the task (native or gymnasium-backed).
         programs: the K rewards (``original``, ``no_penalty``, ``expr:...``, specs or programs).
-        cfg: PPO settings of every learner (``num_envs`` sub-envs each; ``num_workers`` must be 1;
-            ``loss`` is not read: the update is always the fused loss's math).
+        cfg: PPO settings of every learner (``num_envs`` sub-envs each; ``num_workers`` must be 1).
         seeds: the K seeds: learner ``k``'s initial weights are those of a single run with ``seeds[k]``.
 
     Raises:
