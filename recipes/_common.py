@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import csv
-import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -12,8 +10,8 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from revolverl import tasks
-from revolverl.backends import Backend
-from revolverl.gp.program import atomic_write_text
+from revolverl.runtime.backends import Backend
+from revolverl.runtime.files import write_csv, write_json
 from revolverl.rl import AlgoConfig, algo_config
 from revolverl.rl.algos import check_task
 from revolverl.tasks.base import Task
@@ -59,20 +57,6 @@ def make_backend(cfg: DictConfig) -> Backend:
         return Backend(str(e.backend), e.get("workers"), e.get("address"), int(e.get("retries", 2)), e.get("timeout"))
     except ValueError as err:
         raise UserError(str(err)) from None
-
-
-def write_json(path: Path, data: dict) -> None:
-    atomic_write_text(path, json.dumps(data, indent=2, default=float) + "\n")
-
-
-def write_csv(path: Path, header: list[str], rows: list) -> None:
-    """Write a CSV atomically (temp file, then rename)."""
-    tmp = path.with_suffix(".csv.tmp")
-    with tmp.open("w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(header)
-        writer.writerows(rows)
-    tmp.replace(path)
 
 
 def write_curve(path: Path, rows: list[tuple]) -> None:

@@ -25,13 +25,13 @@ from tqdm import tqdm
 
 from revolverl import baselines
 from revolverl.analysis import plot_learning_curves, plot_tac, plot_violins
-from revolverl.backends import JobFailed
+from revolverl.runtime.backends import JobFailed
 from revolverl.compare import CompareSpec, empty_run, markdown, reward_label, run_reward, summarize, training_curve
 from revolverl.envs import parse_reward
-from revolverl.gp.program import atomic_write_text
-from revolverl.journal import append_jsonl, read_jsonl
+from revolverl.runtime.files import atomic_write_text
+from revolverl.runtime.journal import append_jsonl, read_jsonl
 from revolverl.rl import PPOConfig, algo_config, algo_dict
-from revolverl.tracking import Tracker
+from revolverl.runtime.tracking import Tracker
 
 
 def reward_specs(cfg: DictConfig, task) -> list[str]:

@@ -28,9 +28,10 @@ from revolverl.evaluate import EvalSpec, Evaluator, Fidelity
 from revolverl.fitness import combine, run_seed
 from revolverl.gp.evolution import Evolution, EvolutionConfig
 from revolverl.gp.operators import GPConfig
-from revolverl.gp.program import RewardProgram, atomic_write_text
+from revolverl.gp.program import RewardProgram
+from revolverl.runtime.files import atomic_write_text
 from revolverl.rl import PPOConfig, algo_dict
-from revolverl.tracking import Tracker
+from revolverl.runtime.tracking import Tracker
 
 SHAPE_KEYS = ("min_height", "max_height", "mut_min_height", "mut_max_height", "max_tree_height", "const_range")
 

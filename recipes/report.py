@@ -26,7 +26,8 @@ from omegaconf import DictConfig, OmegaConf
 from revolverl.analysis import plot_generations, plot_tree_sizes
 from revolverl.compare import table2
 from revolverl.evaluate import read_journal
-from revolverl.gp.program import RewardProgram, atomic_write_text
+from revolverl.gp.program import RewardProgram
+from revolverl.runtime.files import atomic_write_text
 
 
 def _load(run: Path) -> tuple[list[dict], dict, dict]:

@@ -5,7 +5,7 @@ import sys as _sys
 
 __version__ = "0.1.0"
 
-WORKER_ENV = "REVOLVERL_WORKER_OF"  # set by revolverl.backends for the worker processes it spawns
+WORKER_ENV = "REVOLVERL_WORKER_OF"  # set by revolverl.runtime.backends for the worker processes it spawns
 
 
 def _die_with_parent() -> None:

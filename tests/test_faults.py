@@ -9,11 +9,11 @@ from pathlib import Path
 
 import pytest
 
-from revolverl.backends import Backend, JobFailed
+from revolverl.runtime.backends import Backend, JobFailed
 from revolverl.evaluate import EvalResult, EvalSpec, Evaluator, read_journal
 from revolverl.gp import RewardProgram
 from revolverl.gp.evolution import Evolution, EvolutionConfig, previous_checkpoint
-from revolverl.journal import append_jsonl, read_jsonl
+from revolverl.runtime.journal import append_jsonl, read_jsonl
 
 F = {"x": float, "y": float}
 

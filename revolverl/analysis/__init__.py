@@ -1,4 +1,4 @@
-"""Evaluation of rewards as in the paper: TAC, permutation tests, learning-curve metrics and plots.
+"""Evaluation of rewards as in the paper: TAC, permutation tests, learning-curve metrics, plots, summaries, tables.
 
 Plain functions over arrays and files a run wrote; nothing here imports hydra or trains anything.
 """
@@ -20,9 +20,22 @@ from revolverl.analysis.plots import (
     plot_violins,
 )
 from revolverl.analysis.stats import ConfidenceInterval, PermutationResult, bootstrap_ci, mean_ci, permutation_test
+from revolverl.analysis.summary import (
+    TABLE2_ENVS,
+    TABLE2_METHODS,
+    episodic_stability,
+    markdown,
+    reward_label,
+    summarize,
+    table2,
+    table2_column,
+    training_curve,
+)
 from revolverl.analysis.tac import TAC_METHODS, tac, tac_by_reward
 
 __all__ = [
+    "TABLE2_ENVS",
+    "TABLE2_METHODS",
     "TAC_METHODS",
     "ConfidenceInterval",
     "CurveBand",
@@ -30,8 +43,10 @@ __all__ = [
     "align_curves",
     "bootstrap_ci",
     "curve_band",
+    "episodic_stability",
     "final_performance",
     "frames_to_threshold",
+    "markdown",
     "mean_ci",
     "moving_average",
     "permutation_test",
@@ -40,7 +55,12 @@ __all__ = [
     "plot_tac",
     "plot_tree_sizes",
     "plot_violins",
+    "reward_label",
     "stability",
+    "summarize",
+    "table2",
+    "table2_column",
     "tac",
     "tac_by_reward",
+    "training_curve",
 ]

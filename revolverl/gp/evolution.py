@@ -11,6 +11,7 @@ programs are stored as expressions, so a checkpoint is data, never code.
 from __future__ import annotations
 
 import json
+import math
 import os
 import random
 import warnings
@@ -25,7 +26,8 @@ from deap import algorithms, tools
 from revolverl.gp.operators import GPConfig, Individual, make_toolbox
 from revolverl.gp.parse import parse
 from revolverl.gp.primitives import Features, make_pset
-from revolverl.gp.program import RewardProgram, atomic_write_text
+from revolverl.gp.program import RewardProgram
+from revolverl.runtime.files import atomic_write_text
 
 CHECKPOINT_FORMAT = "revolverl.checkpoint"
 CHECKPOINT_VERSION = 1
@@ -76,7 +78,12 @@ def previous_checkpoint(path: Path) -> Path:
 
 @dataclass
 class GenerationStats:
-    """One row of the logbook."""
+    """One row of the logbook.
+
+    ``best_F_train`` and ``best_F_post`` are those of the generation's best program, ``mean_F_*``
+    the population's means (programs without a figure left out), whatever fitness mode selects:
+    the F_train ablation (the paper's Fig. 4) is drawn from them. NaN where the scorer gives none.
+    """
 
     gen: int
     best: float
@@ -88,6 +95,22 @@ class GenerationStats:
     evaluated: int
     cache_hits: int
     frames: int
+    best_F_train: float = math.nan
+    best_F_post: float = math.nan
+    mean_F_train: float = math.nan
+    mean_F_post: float = math.nan
+
+
+def _parts(value: Any) -> tuple[float, tuple[float, float]]:
+    """A score's fitness and its (F_train, F_post): a float, or an object with ``fitness`` (and ``F_*``)."""
+    if isinstance(value, int | float):
+        return float(value), (math.nan, math.nan)
+    return float(value.fitness), (float(getattr(value, "F_train", math.nan)), float(getattr(value, "F_post", math.nan)))
+
+
+def _nanmean(values: list[float]) -> float:
+    finite = [v for v in values if math.isfinite(v)]
+    return float(np.mean(finite)) if finite else math.nan
 
 
 class Evolution:
@@ -96,7 +119,9 @@ class Evolution:
     Args:
         features: the task's feature schema.
         cfg: GP settings.
-        score: maps a list of programs to their fitness values (the evaluator).
+        score: maps a list of programs to their fitness values (the evaluator), each a float or an
+            object with ``fitness``, ``F_train`` and ``F_post`` (an :class:`~revolverl.evaluation.EvalResult`;
+            the logbook then also has the components).
         seed: seeds the GP's random module.
     """
 
@@ -104,7 +129,7 @@ class Evolution:
         self,
         features: Features,
         cfg: EvolutionConfig,
-        score: Callable[[list[RewardProgram]], list[float]],
+        score: Callable[[list[RewardProgram]], list[Any]],
         seed: int = 0,
     ):
         self.features, self.cfg, self.score = features, cfg, score
@@ -138,7 +163,8 @@ class Evolution:
         if invalid:
             values = self.score([RewardProgram(ind, self.features) for ind in invalid])
             for ind, v in zip(invalid, values, strict=True):
-                ind.fitness.values = (float(v),)
+                fitness, ind.parts = _parts(v)
+                ind.fitness.values = (fitness,)
         return len(invalid)
 
     def initialise(self, seeds: list[RewardProgram] | None = None) -> None:
@@ -168,6 +194,8 @@ class Evolution:
         fits = np.array([ind.fitness.values[0] for ind in self.population])
         sizes = [len(ind) for ind in self.population]
         keys = {RewardProgram(ind, self.features).key for ind in self.population}
+        parts = [getattr(ind, "parts", (math.nan, math.nan)) for ind in self.population]
+        best = int(fits.argmax())
         stats = GenerationStats(
             gen=self.gen,
             best=float(fits.max()),
@@ -179,6 +207,10 @@ class Evolution:
             evaluated=evaluated,
             cache_hits=int(self.extra.get("cache_hits", 0)),
             frames=int(self.extra.get("frames", 0)),
+            best_F_train=parts[best][0],
+            best_F_post=parts[best][1],
+            mean_F_train=_nanmean([p[0] for p in parts]),
+            mean_F_post=_nanmean([p[1] for p in parts]),
         )
         self.logbook.append(stats)
         return stats
@@ -195,7 +227,8 @@ class Evolution:
     # ----- checkpoint -----
     def state(self, meta: dict[str, Any]) -> dict[str, Any]:
         def enc(inds):
-            return [{"expression": str(i), "fitness": list(i.fitness.values)} for i in inds]
+            return [{"expression": str(i), "fitness": list(i.fitness.values),
+                     "parts": list(getattr(i, "parts", (math.nan, math.nan)))} for i in inds]  # fmt: skip
 
         version, internal, gauss = self.rng.getstate()
         return {
@@ -263,6 +296,7 @@ class Evolution:
             for it in items:
                 ind = Individual(parse(it["expression"], self.pset))
                 ind.fitness.values = tuple(it["fitness"])
+                ind.parts = tuple(it.get("parts", (math.nan, math.nan)))
                 out.append(ind)
             return out
 

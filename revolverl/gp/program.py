@@ -6,7 +6,6 @@ import hashlib
 import json
 import math
 import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -18,27 +17,12 @@ from revolverl.gp import simplify as _simp
 from revolverl.gp.compile import CompiledProgram
 from revolverl.gp.parse import parse
 from revolverl.gp.primitives import DEFAULT_CONST_RANGE, Features, make_pset, normalize_features, type_name
+from revolverl.runtime.files import atomic_write_text
 
 FORMAT = "revolverl.reward_program"
 FORMAT_VERSION = 1
 
 _INFIX = {"add": "+", "sub": "-", "mul": "*", "div": "/", "and_": "and", "or_": "or", "eq": "==", "lt": "<", "gt": ">"}
-
-
-def atomic_write_text(path: str | os.PathLike, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (temp file in the same folder, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 class RewardProgram:

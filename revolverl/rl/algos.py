@@ -1,40 +1,53 @@
-"""The policy learners by name (``algo=ppo|dqn``): configs from plain data, and one ``train`` entry."""
+"""The policy learners by name (``algo=ppo|dqn``): one registry, configs from plain data, one ``train`` entry.
+
+Each config class says what it supports (``check_task``), as BenchMARL's configs do, so
+no caller checks the task itself; this module imports the learners, and they do not import it.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import asdict
-from typing import Any
+from typing import Any, NamedTuple
 
-from revolverl.envs.transforms import RewardSpec
+from revolverl.envs import RewardSpec
 from revolverl.rl import dqn, ppo
+from revolverl.runtime.registry import Registry
 from revolverl.tasks.base import Task
 
 AlgoConfig = ppo.PPOConfig | dqn.DQNConfig
-ALGOS: dict[str, type] = {"ppo": ppo.PPOConfig, "dqn": dqn.DQNConfig}
-_TRAIN = {ppo.PPOConfig: ppo.train, dqn.DQNConfig: dqn.train}
+
+
+class Learner(NamedTuple):
+    """A registered learner: its config class (the ``algo`` group's schema) and its ``train``."""
+
+    config: type
+    train: Callable[..., ppo.TrainResult]
+
+
+ALGOS: Registry[Learner] = Registry("algo")
+ALGOS.register("ppo", Learner(ppo.PPOConfig, ppo.train))
+ALGOS.register("dqn", Learner(dqn.DQNConfig, dqn.train))
 
 
 def algo_config(data: Mapping[str, Any]) -> AlgoConfig:
     """The config of ``data["name"]`` (default ``ppo``) from the other keys of ``data``.
 
+    Keys and types are checked by the one config mechanism (:func:`revolverl.runtime.config.structured`).
+
     Raises:
-        ValueError: unknown algorithm, unknown keys, or invalid values (named in the message).
+        ValueError: unknown algorithm, unknown keys, wrong types or invalid values (named in the message).
     """
+    from revolverl.runtime.config import structured
+
     data = dict(data)
     name = data.pop("name", "ppo")
-    if name not in ALGOS:
-        raise ValueError(f"unknown algo {name!r}; accepted: {sorted(ALGOS)}")
-    cls = ALGOS[name]
-    unknown = sorted(set(data) - set(cls.__dataclass_fields__))
-    if unknown:
-        raise ValueError(f"unknown algo keys {unknown} for algo={name}; accepted: {sorted(cls.__dataclass_fields__)}")
-    return cls(**data)
+    return structured(ALGOS.get(name).config, data, "algo")
 
 
 def algo_name(cfg: AlgoConfig) -> str:
     """The registry name of a config's algorithm."""
-    return next(name for name, cls in ALGOS.items() if isinstance(cfg, cls))
+    return next(name for name, learner in ALGOS.items() if isinstance(cfg, learner.config))
 
 
 def algo_dict(cfg: AlgoConfig) -> dict[str, Any]:
@@ -46,8 +59,7 @@ def algo_dict(cfg: AlgoConfig) -> dict[str, Any]:
 
 def check_task(cfg: AlgoConfig, task: Task) -> None:
     """Raise ``ValueError`` when the learner of ``cfg`` cannot train on ``task`` (before any training starts)."""
-    if isinstance(cfg, dqn.DQNConfig) and not task.discrete_actions:
-        raise ValueError(f"algo=dqn needs discrete actions; env {task.name!r} has a continuous action space")
+    cfg.check_task(task)
 
 
 def train(
@@ -58,4 +70,4 @@ def train(
     progress: Callable[[int, int], None] | None = None,
 ) -> ppo.TrainResult:
     """Train with the learner of ``cfg`` (see :func:`revolverl.rl.ppo.train`)."""
-    return _TRAIN[type(cfg)](task, reward, cfg, seed=seed, progress=progress)
+    return ALGOS.get(algo_name(cfg)).train(task, reward, cfg, seed=seed, progress=progress)

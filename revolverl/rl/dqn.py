@@ -36,7 +36,10 @@ CURVE_FRAMES = 2048  # frames per learning-curve row (PPO's default batch)
 
 @dataclass
 class DQNConfig:
-    """DQN settings (``conf/algo/dqn.yaml``).
+    """DQN settings: the schema of ``conf/algo/dqn.yaml``, and the one place of their defaults.
+
+    The paper names DQN for its cross-algorithm check on Taxi but gives none of its settings:
+    every default here is ours (usual DQN settings for small discrete tasks).
 
     Attributes:
         frames: environment steps of one training run.
@@ -52,6 +55,7 @@ class DQNConfig:
         hidden, activation: the Q-network MLP.
         eval_episodes: greedy episodes of the trained policy for F_post.
         threads: torch intra-op threads (0: torch's default).
+        device: where networks and envs live (checked against this machine).
     """
 
     frames: int = 500_000
@@ -97,6 +101,14 @@ class DQNConfig:
             raise ValueError(f"algo.loss_function={self.loss_function!r}; accepted: ['l1', 'l2', 'smooth_l1']")
         if self.eval_episodes < 0:
             raise ValueError(f"algo.eval_episodes={self.eval_episodes!r} is invalid: must be >= 0")
+        from revolverl.runtime.devices import check_device
+
+        check_device(self.device)
+
+    def check_task(self, task: Task) -> None:
+        """Raise ``ValueError`` when DQN cannot train on ``task``: it needs discrete actions."""
+        if not task.discrete_actions:
+            raise ValueError(f"algo=dqn needs discrete actions; env {task.name!r} has a continuous action space")
 
 
 class QModel(nn.Module):

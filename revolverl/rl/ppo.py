@@ -25,24 +25,30 @@ from revolverl.tasks.base import Task
 
 @dataclass
 class PPOConfig:
-    """PPO settings (``conf/algo/ppo.yaml``); defaults are the paper's standard ones.
+    """PPO settings: the schema of ``conf/algo/ppo.yaml``, and the one place of their defaults.
+
+    The paper gives only ``frames`` (1M) and ``frames_per_batch`` (2048); every other default
+    is ours (CleanRL's and SB3's MuJoCo PPO settings), marked *ours* below. Tasks change some
+    of them in ``conf/algo_env/ppo_<env>.yaml``, the same for every reward of the task.
 
     Attributes:
-        frames: environment steps of one training run (paper: 1M).
-        frames_per_batch: frames collected per iteration, over all envs (paper: 2048).
-        num_envs: sub-envs stepped together in one process.
-        num_workers: processes (TorchRL ``ParallelEnv``) when > 1.
-        epochs, minibatch_size: optimisation passes per batch and minibatch size.
-        lr, anneal_lr: Adam learning rate, linearly annealed to 0 when ``anneal_lr``.
-        gamma, lmbda: discount and GAE lambda.
-        clip_epsilon, entropy_coeff, critic_coeff, max_grad_norm: the PPO loss.
-        normalize_advantage, normalize_obs: standard normalisations.
-        hidden, activation: the MLPs of actor and critic.
-        eval_episodes: episodes of the trained policy (deterministic) for F_post.
+        frames: environment steps of one training run (the paper's: 1M).
+        frames_per_batch: frames collected per iteration, over all envs (the paper's: 2048).
+        num_envs: sub-envs stepped together in one process (ours).
+        num_workers: processes (TorchRL ``ParallelEnv``) when > 1 (ours).
+        epochs, minibatch_size: optimisation passes per batch and minibatch size (ours: 10, 64).
+        lr, anneal_lr: Adam learning rate, linearly annealed to 0 when ``anneal_lr`` (ours: 3e-4, on).
+        gamma, lmbda: discount and GAE lambda (ours: 0.99, 0.95).
+        clip_epsilon, entropy_coeff, critic_coeff, max_grad_norm: the PPO loss (ours: 0.2, 0, 0.5, 0.5).
+        normalize_advantage, normalize_obs: standard normalisations (ours: both on).
+        hidden, activation: the MLPs of actor and critic (ours: 64x64, tanh).
+        eval_episodes: episodes of the trained policy (deterministic) for F_post (ours: the paper's
+            n is not given; its Fig. 6 evaluates 100 per seed, as ``recipes/compare.py`` does).
         threads: torch intra-op threads (1: small MLPs gain nothing from more, and several
             runs side by side would oversubscribe the cores); 0 leaves torch's default.
         loss: ``fused`` (:class:`~revolverl.rl.loss.FusedPPOLoss`, same math, less overhead)
             or ``torchrl`` (``ClipPPOLoss``).
+        device: where networks and envs live: ``cpu``, ``cuda``, ``cuda:i`` (checked against this machine).
     """
 
     frames: int = 1_000_000
@@ -88,11 +94,17 @@ class PPOConfig:
             )
         if self.loss not in ("fused", "torchrl"):
             raise ValueError(f"algo.loss={self.loss!r}; accepted: ['fused', 'torchrl']")
+        from revolverl.runtime.devices import check_device
+
+        check_device(self.device)
         if self.frames_per_batch % (self.num_envs * self.num_workers):
             raise ValueError(
                 f"algo.frames_per_batch={self.frames_per_batch} must be a multiple of "
                 f"num_envs * num_workers = {self.num_envs * self.num_workers}"
             )
+
+    def check_task(self, task: Task) -> None:
+        """PPO trains on every task (discrete and continuous actions)."""
 
 
 @dataclass

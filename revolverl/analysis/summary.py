@@ -1,19 +1,21 @@
-"""Paper-style comparison of rewards on one task: train each on N seeds, evaluate, and summarise.
+"""The statistics and tables of a comparison of rewards on one task (``recipes/compare.py``).
 
-Every reward (``original``, ``no_penalty``, ``expr:...``, ``file:...``) trains with
-the same learner, envs, seeds and budget. Each trained policy then runs
-``eval_episodes`` greedy episodes on env seeds disjoint from training; those
-episodes give F_post, the TAC (return under the trained-on reward against the
-task score M) and the control-cost distribution. Training episodes give the
-learning curves, learning speed and stability.
+Every reward trains with the same learner, envs, seeds and budget (the seeds of
+:func:`revolverl.evaluation.comparison_seeds`: never those a search selected on). Each trained
+policy then runs ``eval_episodes`` greedy episodes on env seeds disjoint from training; those
+episodes give F_post, the TAC (return under the trained-on reward against the task score M)
+and the control-cost distribution. Training episodes give the learning curves, learning speed
+and stability.
 
-The summary of a reward (see :func:`summarize`):
+The summary of a reward (see :func:`summarize`), over the :class:`~revolverl.evaluation.RunRecord`
+of each seed:
 
 * ``F_post`` and ``final_train``: mean ± t-interval over seeds of F_post and of
   the final training fitness (mean of the last 10% of frames);
 * ``frames_to_threshold``: per seed, the first frame where training fitness
   reaches ``start + fraction * (final - start)`` of that seed's own curve;
-* ``stability``: per seed, the variance of the episodic training fitness;
+* ``stability``: per seed, the variance of the episodic fitness of every training
+  episode (the paper's definition: episodes, not per-iteration means);
 * ``tac``: Pearson TAC over all evaluation episodes of all seeds (pooled, so it
   also ranks the policies of different seeds), and the mean of per-seed TACs;
 * ``pvalue``: permutation test of evaluation-episode fitness against the
@@ -23,26 +25,17 @@ The summary of a reward (see :func:`summarize`):
 from __future__ import annotations
 
 import math
-import time
-import traceback
 from collections.abc import Sequence
-from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from revolverl.analysis import final_performance, frames_to_threshold, mean_ci, permutation_test, stability, tac
+from revolverl.analysis.curves import final_performance, frames_to_threshold, stability
+from revolverl.analysis.stats import mean_ci, permutation_test
+from revolverl.analysis.tac import tac
 
-
-@dataclass
-class CompareSpec:
-    """What every training of a comparison shares (picklable, sent to workers)."""
-
-    task: str
-    task_options: dict[str, Any]
-    algo: dict[str, Any]
-    eval_episodes: int = 100
-    baselines: dict[str, dict[str, Any]] = field(default_factory=dict)
+if TYPE_CHECKING:  # analysis reads records; it imports nothing that trains
+    from revolverl.evaluation.records import RunRecord
 
 
 def reward_label(spec: str) -> str:
@@ -54,65 +47,9 @@ def reward_label(spec: str) -> str:
     return spec
 
 
-def empty_run(reward: str, seed: int, error: str | None = None) -> dict[str, Any]:
-    """The record of a training with no results yet (or a failed one, with its ``error``)."""
-    return {"reward": reward, "seed": seed, "F_train": math.nan, "F_post": math.nan, "curve": [], "episodes": {},
-            "frames": 0, "search_frames": 0, "info": {}, "wall_time": 0.0, "error": error}  # fmt: skip
-
-
-def run_reward(spec: CompareSpec, reward: str, seed: int) -> dict[str, Any]:
-    """Train on ``reward`` with ``seed``, then run the evaluation episodes (runs in workers).
-
-    ``reward`` is a reward spec (see :func:`revolverl.envs.parse_reward`) or a baseline's
-    name (:data:`revolverl.baselines.BASELINES`, with settings ``spec.baselines[name]``):
-    the baseline then trains its own final policy, evaluated under the reward it learned.
-
-    Returns:
-        ``reward``, ``seed``, ``F_train``, ``F_post``, the training ``curve`` rows
-        (frames, mean M, mean original return, mean trained-on return), the evaluation
-        ``episodes`` (``fitness``, ``return``, ``original_return``, ``penalty`` lists),
-        ``frames``, ``search_frames`` (all frames a baseline used), ``info`` (a baseline's
-        details), ``wall_time`` and ``error`` (None, or the message of a failed run).
-    """
-    from revolverl import baselines, tasks
-    from revolverl.envs import parse_reward
-    from revolverl.rl import algo_config, algos, evaluate
-
-    t0 = time.perf_counter()
-    out = empty_run(reward, seed)
-    try:
-        task = tasks.get(spec.task, **spec.task_options)
-        cfg = algo_config(spec.algo)
-        step_reward, info = None, {}
-        if reward in baselines.BASELINES:
-            result = baselines.train(reward, task, cfg, seed, spec.baselines.get(reward))
-            trained, parsed, step_reward, info = result.trained, result.reward, result.step_reward, result.info
-            search_frames = result.search_frames
-        else:
-            parsed = parse_reward(reward, task)
-            trained = algos.train(task, parsed, cfg, seed=seed)
-            search_frames = trained.frames
-        episodes = evaluate(
-            task, parsed, trained.model, spec.eval_episodes, seed=10_000 + 1000 * seed, step_reward=step_reward
-        )
-        out.update(
-            F_train=trained.F_train,
-            F_post=float(np.mean(episodes["fitness"])) if episodes["fitness"] else math.nan,
-            curve=[list(row) for row in trained.curve],
-            episodes=episodes,
-            frames=trained.frames,
-            search_frames=search_frames,
-            info=info,
-        )
-    except Exception as err:  # one failed training must not lose the others
-        out["error"] = f"{type(err).__name__}: {err}\n{traceback.format_exc(limit=3)}"
-    out["wall_time"] = time.perf_counter() - t0
-    return out
-
-
-def training_curve(run: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+def training_curve(run: RunRecord) -> tuple[np.ndarray, np.ndarray]:
     """(frames, mean training fitness) of one run, iterations without a finished episode left out."""
-    rows = np.asarray(run["curve"], dtype=float).reshape(-1, 4)
+    rows = np.asarray(run.curve, dtype=float).reshape(-1, 4)
     keep = np.isfinite(rows[:, 1])
     return rows[keep, 0], rows[keep, 1]
 
@@ -129,16 +66,30 @@ def _tac(returns: Sequence[float], scores: Sequence[float]) -> float:
     return tac(returns, scores) if len(returns) >= 2 else math.nan
 
 
+def episodic_stability(run: RunRecord) -> float:
+    """The paper's training stability of one run: the variance of the fitness of its training episodes.
+
+    Examples:
+        >>> from revolverl.evaluation import RunRecord
+        >>> episodic_stability(RunRecord(seed=0, train_fitness=[0.0, 2.0, 4.0]))
+        4.0
+    """
+    values = run.train_fitness
+    if len(values) < 2:
+        return math.nan
+    return stability(np.arange(len(values)), values)  # window 1: every episode, in order
+
+
 def summarize(
-    runs: Sequence[dict[str, Any]],
+    runs: Sequence[RunRecord],
     rewards: Sequence[str],
     threshold: float = 0.9,
     n_permutations: int = 100_000,
     seed: int = 0,
 ) -> dict[str, dict[str, Any]]:
     """Per-reward summary of finished runs (see the module docstring); the first reward is the reference."""
-    by_reward = {r: [run for run in runs if run["reward"] == r and run["error"] is None] for r in rewards}
-    pooled = {r: np.concatenate([np.asarray(x["episodes"]["fitness"], float) for x in rs] or [np.zeros(0)])
+    by_reward = {r: [run for run in runs if run.reward == r and run.error is None] for r in rewards}
+    pooled = {r: np.concatenate([np.asarray(x.post_fitness, float) for x in rs] or [np.zeros(0)])
               for r, rs in by_reward.items()}  # fmt: skip
     reference = rewards[0]
     out: dict[str, dict[str, Any]] = {}
@@ -149,23 +100,23 @@ def summarize(
             frames, values = training_curve(run)
             if frames.size >= 2:
                 speeds.append(frames_to_threshold(frames, values, fraction=threshold))
-                stab.append(stability(frames, values))
                 finals.append(final_performance(frames, values))
-            ep = run["episodes"]
-            seed_tacs.append(_tac(ep["return"], ep["fitness"]))
-            returns += ep["return"]
-            scores += ep["fitness"]
+            stab.append(episodic_stability(run))
+            ep = run.episodes
+            seed_tacs.append(_tac(ep.get("return", []), ep.get("fitness", [])))
+            returns += ep.get("return", [])
+            scores += ep.get("fitness", [])
             penalties += ep.get("penalty", [])
         test = None
         if r != reference and pooled[r].size and pooled[reference].size:
             test = permutation_test(pooled[r], pooled[reference], n=n_permutations, seed=seed)
-        failed = [run for run in runs if run["reward"] == r and run["error"] is not None]
+        failed = [run for run in runs if run.reward == r and run.error is not None]
         out[r] = {
             "label": reward_label(r),
             "seeds": len(rs),
             "failed": len(failed),
-            "F_post": _ci([run["F_post"] for run in rs]),
-            "F_train": _ci([run["F_train"] for run in rs]),
+            "F_post": _ci([run.F_post for run in rs]),
+            "F_train": _ci([run.F_train for run in rs]),
             "final_train": _ci(finals),
             "frames_to_threshold": _ci([s for s in speeds if math.isfinite(s)]),
             "threshold_reached": sum(math.isfinite(s) for s in speeds),
@@ -173,8 +124,8 @@ def summarize(
             "tac": _tac(returns, scores),
             "tac_per_seed": _ci(seed_tacs),
             "penalty": _ci(penalties),
-            "frames": _ci([float(run["frames"]) for run in rs]),
-            "search_frames": _ci([float(run.get("search_frames", run["frames"])) for run in rs]),
+            "frames": _ci([float(run.frames) for run in rs]),
+            "search_frames": _ci([float(run.search_frames or run.frames) for run in rs]),
             "vs_reference": None if test is None else {"difference": test.statistic, "pvalue": test.pvalue},
         }
     return out
@@ -198,7 +149,8 @@ def markdown(summary: dict[str, dict[str, Any]], env: str, algo: str, seeds: int
         f"Speed: frames until training fitness first reaches {threshold:.0%} of the way from its start to its",
         f"final level (seeds that reach it). p: permutation test of evaluation-episode fitness against `{reference}`.",
         "",
-        "| reward | F_post | F_train | final training fitness | frames to threshold (reached) | stability (var) "
+        "| reward | F_post | F_train | final training fitness | frames to threshold (reached) "
+        "| stability (var. of episodic fitness) "
         "| TAC (pooled) | TAC per seed | p vs reference |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]

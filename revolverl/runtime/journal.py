@@ -14,7 +14,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from revolverl.gp.program import atomic_write_text
+from revolverl.runtime.files import atomic_write_text
 
 
 def append_jsonl(path: str | os.PathLike, record: dict[str, Any] | str) -> None:

@@ -1,0 +1,229 @@
+"""The ``Evaluator``: one cache + journal + backend for every training of a run (evolve, compare, references).
+
+Every evaluation is a full training per seed. The evaluator
+
+* skips what it has already trained: a program by its canonical :attr:`RewardProgram.key`
+  (in this run, or in the journal of the run it resumes), a single-seed run by (reward, seed)
+  (:attr:`~revolverl.evaluation.EvalResult.cache_key`);
+* appends one :class:`~revolverl.evaluation.EvalResult` line per result to its journal as soon
+  as it is known, with the generation that asked for it, so a crash loses only the trainings
+  in flight;
+* runs them on a :class:`~revolverl.runtime.Backend` (``serial``, ``processes``, ``ray``), one
+  CPU per training: one job per program (all seeds), per group of programs (``batch``: one
+  population training), or per (reward, seed) (:meth:`Evaluator.runs`: compare, baselines,
+  the original reward beside a search).
+
+A training that fails or yields non-finite fitness scores ``worst`` and keeps its error.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+from revolverl.evaluation.jobs import evaluate_batch, evaluate_expression, evaluate_run
+from revolverl.evaluation.records import EvalResult, RunRecord, cache_key, read_journal
+from revolverl.evaluation.spec import EvalSpec
+from revolverl.gp.program import RewardProgram
+from revolverl.runtime.backends import Backend, JobFailed
+from revolverl.runtime.journal import append_jsonl
+
+__all__ = ["Evaluator"]
+
+
+class Evaluator:
+    """Scores rewards with one cache, one journal and one backend.
+
+    Args:
+        spec: task, learner settings, seeds and fitness mode shared by every evaluation.
+        backend: a :class:`~revolverl.runtime.Backend`, or its kind: ``serial``, ``processes`` or ``ray``.
+        workers: processes for ``processes``, CPUs of a local Ray (default: one per core).
+        address: a Ray cluster to connect to (``ray`` only; None starts a local one).
+        journal: path of the journal (None: no journal); results already in it are not trained again.
+        evaluate_fn: the function scoring one expression (tests substitute a cheap one).
+        batch: learners per job (``evaluator.batch``): above 1, the new programs go to the
+            workers in groups of at most ``max(1, batch // len(seeds))`` (as even as can be,
+            a multiple of the workers in number: :func:`_groups`), each group one population
+            training (:func:`evaluate_batch`; PPO only).
+        run_fn: the function of a single-seed job (:meth:`runs`; tests substitute a cheap one).
+
+    Examples:
+        >>> from revolverl import tasks
+        >>> spec = EvalSpec("mock", {}, {"name": "ppo", "frames": 512, "frames_per_batch": 256, "num_envs": 4,
+        ...                 "minibatch_size": 128, "eval_episodes": 2}, seeds=[0])
+        >>> ev = Evaluator(spec, "serial")
+        >>> program = RewardProgram.from_string("x_velocity", tasks.get("mock").features)
+        >>> [r.error for r in ev.evaluate([program, program], gen=0)], ev.hits
+        ([None, None], 1)
+        >>> [(r.key, r.seed) for r in ev.runs(["original"], [500])]
+        [('original', 500)]
+    """
+
+    def __init__(
+        self,
+        spec: EvalSpec,
+        backend: str | Backend = "processes",
+        workers: int | None = None,
+        journal: Path | None = None,
+        evaluate_fn: Callable[[EvalSpec, str], EvalResult] = evaluate_expression,
+        address: str | None = None,
+        batch: int = 1,
+        run_fn: Callable[[EvalSpec, str, int], EvalResult] = evaluate_run,
+    ):
+        if batch < 1:
+            raise ValueError(f"evaluator.batch={batch!r} is invalid: must be an integer >= 1")
+        self.spec, self.evaluate_fn, self.run_fn, self.batch = spec, evaluate_fn, run_fn, batch
+        self.backend = backend if isinstance(backend, Backend) else Backend(backend, workers, address)
+        self.journal = Path(journal) if journal is not None else None
+        self.cache: dict[str, EvalResult] = {}
+        self.hits = 0
+        self._gen: int | None = None
+        if self.journal is not None and self.journal.exists():
+            for result in read_journal(self.journal):
+                self.cache[result.cache_key] = result
+
+    def programs(self) -> dict[str, EvalResult]:
+        """The results of programs over all the run's seeds, by key (single-seed runs left out)."""
+        return {k: r for k, r in self.cache.items() if r.seed is None}
+
+    def evaluate(self, programs: Iterable[RewardProgram], gen: int | None = None) -> list[EvalResult]:
+        """Results for ``programs`` over ``spec.seeds``, in order; each canonical key is trained at most once.
+
+        Args:
+            programs: the programs.
+            gen: the generation asking (written on each new journal line).
+        """
+        self._gen = gen
+        programs = list(programs)
+        keys = [p.key for p in programs]
+        todo: dict[str, str] = {}
+        for p, k in zip(programs, keys, strict=True):
+            if k in self.cache or k in todo:
+                self.hits += 1
+            else:
+                todo[k] = str(p)
+        alive = list(todo.items())
+        fractions = self.spec.fidelity.fractions
+        reached: dict[str, int] = {}
+        for rung, fraction in enumerate(fractions):
+            if rung > 0:  # successive halving: the best 1/eta of the last rung go on, resumed
+                ranked = sorted(alive, key=lambda item: -self.cache[item[0]].fitness)
+                ok = [item for item in ranked if self.cache[item[0]].checkpoints is not None]
+                alive = ok[: max(1, math.ceil(len(ok) / self.spec.fidelity.eta))]
+            for result in self._run(alive, fraction if len(fractions) > 1 else 1.0):
+                self._record(result)
+                reached[result.key] = rung
+        if len(fractions) > 1:
+            self._rank_below_survivors(reached, len(fractions))
+        for k in todo:  # free the learners' states (only this call's programs have any)
+            self.cache[k].checkpoints = None
+        return [self.cache[k] for k in keys]
+
+    def runs(self, rewards: Sequence[str], seeds: Sequence[int], gen: int | None = None) -> list[EvalResult]:
+        """One full-budget training per (reward, seed), in parallel on the backend, each journaled as it ends.
+
+        Args:
+            rewards: reward specs (``original``, ``expr:...``, ``file:...``) or baseline names.
+            seeds: the training seeds of every reward.
+            gen: the generation asking, if any.
+
+        Returns:
+            The results, reward by reward and seed by seed; those already in the cache (this
+            run's or the resumed journal's) are not trained again.
+        """
+        self._gen = gen
+        wanted = [(r, s) for r in rewards for s in seeds]
+        calls = [(self.spec, r, s) for r, s in wanted if cache_key(r, s) not in self.cache]
+        self.hits += len(wanted) - len(calls)
+        for i, result in self.backend.map_unordered(self.run_fn, calls):
+            if isinstance(result, JobFailed):  # the worker died or hung on every attempt
+                _, r, s = calls[i]
+                result = EvalResult(r, r, self.spec.worst, error=result.error, seed=s,
+                                    seeds=[RunRecord(seed=s, reward=r, error=result.error)])  # fmt: skip
+            self._record(result)
+        return [self.cache[cache_key(r, s)] for r, s in wanted]
+
+    def _record(self, result: EvalResult) -> None:
+        if result.gen is None:
+            result.gen = self._gen
+        self.cache[result.cache_key] = result
+        if self.journal is not None:
+            append_jsonl(self.journal, result.to_json(detail=self.spec.detail))
+
+    def _rank_below_survivors(self, reached: dict[str, int], rungs: int) -> None:
+        """A program dropped at a rung scores at most the lowest score of those that went on.
+
+        Scores at a low budget are not on the full budget's scale (Taxi's F_train is 0
+        before the first episode ends, for one), so a program stopped early could
+        otherwise outrank every fully trained one. Capped results are journaled again,
+        with the figure they measured as ``measured_fitness``.
+        """
+        floor = math.inf
+        for rung in reversed(range(rungs)):
+            here = [k for k, r in reached.items() if r == rung]
+            for k in here:
+                result = self.cache[k]
+                if result.fitness > floor:
+                    self._record(dataclasses.replace(result, fitness=floor, measured_fitness=result.fitness))
+            ok = [self.cache[k].fitness for k in here if self.cache[k].error is None]
+            if ok:  # a failed training (scored `worst`) sets no floor
+                floor = min(floor, *ok)
+
+    def _resume(self, todo: list[tuple[str, str]]) -> dict[str, Any] | None:
+        """The programs' checkpoints by key on successive halving's upper rungs (their last rung's); None on a first."""
+        if not any(k in self.cache for k, _ in todo):
+            return None
+        return {k: self.cache[k].checkpoints for k, _ in todo}
+
+    def _run(self, todo: list[tuple[str, str]], fraction: float = 1.0) -> Iterable[EvalResult]:
+        if self.batch > 1:
+            yield from self._run_batched(todo, fraction)
+            return
+        resume = self._resume(todo)
+        if fraction == 1.0 and resume is None:
+            calls = [(self.spec, expression) for _, expression in todo]
+        else:
+            calls = [(self.spec, e, fraction, None if resume is None else resume[k]) for k, e in todo]
+        for i, result in self.backend.map_unordered(self.evaluate_fn, calls):
+            if isinstance(result, JobFailed):  # the worker died, hung or raised: the worst fitness
+                result = EvalResult(todo[i][0], todo[i][1], self.spec.worst, error=result.error, fidelity=fraction)
+            yield result
+
+    def _run_batched(self, todo: list[tuple[str, str]], fraction: float = 1.0) -> Iterable[EvalResult]:
+        groups = _groups(todo, max(1, self.batch // len(self.spec.seeds)), self.backend.workers)
+        resume = self._resume(todo)
+        calls = [
+            (self.spec, [e for _, e in g], fraction, None if resume is None else [resume[k] for k, _ in g])
+            for g in groups
+        ]
+        for i, results in self.backend.map_unordered(evaluate_batch, calls):
+            if isinstance(results, JobFailed):  # the worker died, hung or raised: the worst fitness for all
+                results = [
+                    EvalResult(k, e, self.spec.worst, error=results.error, fidelity=fraction) for k, e in groups[i]
+                ]
+            yield from results
+
+    def close(self) -> None:
+        """Shut the backend's workers down."""
+        self.backend.close()
+
+
+def _groups(todo: list, size: int, workers: int) -> list[list]:
+    """``todo`` in jobs of at most ``size``, as even as can be, their count a multiple of ``workers`` (up to one each).
+
+    A population job's time grows with its learners, so 20 programs at ``size`` 12 on 2
+    workers go as 10 + 10 (not 12 + 8), 25 as 7 + 6 + 6 + 6 and 5 survivors of a halving rung
+    as 3 + 2 (not 5 on one worker).
+    """
+    if not todo:
+        return []
+    jobs = min(len(todo), workers * math.ceil(math.ceil(len(todo) / size) / workers))  # a multiple of the workers
+    each, extra = divmod(len(todo), jobs)
+    cuts = [0]
+    for j in range(jobs):
+        cuts.append(cuts[-1] + each + (j < extra))
+    return [todo[a:b] for a, b in itertools.pairwise(cuts)]

@@ -1,0 +1,73 @@
+"""What every evaluation of a run shares: the :class:`EvalSpec` sent to workers, and the :class:`Fidelity`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+FIDELITIES = ("full", "halving")
+
+
+@dataclass
+class Fidelity:
+    """How much of the budget each new program trains on: the ``gp.fidelity`` group (``kind``, ``eta``, ``rungs``).
+
+    ``full`` (the paper): every program trains ``algo.frames`` on every seed.
+    ``halving``: successive halving over the new programs of a generation. All train
+    ``eta**-(rungs-1)`` of the budget; the best ``1/eta`` of them (at least one) go on,
+    resumed, to ``eta`` times that, and so on until the survivors have the full budget.
+    Each result says its ``fidelity`` (the fraction of ``algo.frames`` behind it).
+
+    Attributes:
+        kind: ``full`` or ``halving``.
+        eta: the factor between rungs (budget up, programs down).
+        rungs: budget levels, the full one included.
+    """
+
+    kind: str = "full"  # full (the paper) | halving (ours)
+    eta: int = 4  # halving: the best 1/eta of a rung go on, with eta times the budget (ours)
+    rungs: int = 2  # halving: budget levels; the lowest is eta**-(rungs-1) of algo.frames (ours: a 1/9
+    # rung is too short for Taxi's quick 200k frames, bench/README.md)
+
+    def __post_init__(self):
+        if self.kind not in FIDELITIES:
+            raise ValueError(f"gp.fidelity.kind={self.kind!r}; accepted: {list(FIDELITIES)}")
+        if self.eta < 2:
+            raise ValueError(f"gp.fidelity.eta={self.eta!r} is invalid: must be an integer >= 2")
+        if self.rungs < 1:
+            raise ValueError(f"gp.fidelity.rungs={self.rungs!r} is invalid: must be an integer >= 1")
+
+    @property
+    def fractions(self) -> list[float]:
+        """The budget fraction of each rung, the last one 1."""
+        if self.kind == "full":
+            return [1.0]
+        return [float(self.eta) ** (r - self.rungs + 1) for r in range(self.rungs)]
+
+
+@dataclass
+class EvalSpec:
+    """What every evaluation of a run shares (picklable, sent to workers).
+
+    Attributes:
+        task, task_options: the task and its factory options.
+        algo: the learner's settings (:func:`revolverl.rl.algo_dict`).
+        seeds: the training seeds of every program (evolve).
+        mode: the fitness mode.
+        worst: the fitness of a failed training.
+        fidelity: successive halving's settings.
+        eval_episodes: evaluation episodes per training (None: ``algo.eval_episodes``).
+        baselines: settings per baseline name, for jobs that train one.
+        detail: keep each run's per-episode details (curves, episodes) in results and journal.
+    """
+
+    task: str
+    task_options: dict[str, Any]
+    algo: dict[str, Any]
+    seeds: list[int]
+    mode: str = "total"
+    worst: float = -1e9
+    fidelity: Fidelity = field(default_factory=Fidelity)
+    eval_episodes: int | None = None
+    baselines: dict[str, dict[str, Any]] = field(default_factory=dict)
+    detail: bool = False

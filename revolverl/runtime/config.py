@@ -1,0 +1,144 @@
+"""The one check of a config group: OmegaConf structured configs from the group's dataclass.
+
+Every group of ``conf/`` has one dataclass (its schema, its defaults, each field documented
+where it is declared). :func:`structured` merges plain data into the schema, so unknown keys
+and wrong types are refused here, in one way, with one message that names the key and what is
+accepted; the dataclass's own ``__post_init__`` then checks values. Tuples come back as tuples.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from collections.abc import Mapping
+from typing import Any, TypeVar
+
+from omegaconf import DictConfig, ListConfig, OmegaConf
+from omegaconf.errors import ConfigKeyError, OmegaConfBaseException, ValidationError
+
+C = TypeVar("C")
+
+
+def _unfreeze(node: Any) -> None:
+    # a frozen dataclass (and every tuple field) makes a read-only node; the merge must write it
+    node._set_flag("readonly", False)
+    if isinstance(node, DictConfig):
+        for k in node:
+            _unfreeze(node._get_node(k))
+    elif isinstance(node, ListConfig):
+        for i in range(len(node)):
+            _unfreeze(node._get_node(i))
+
+
+def _schema_at(cls: type, path: str) -> type | None:
+    """The dataclass at dotted ``path`` under ``cls`` (the one an unknown key was met in)."""
+    for part in [p for p in path.split(".") if p]:
+        hints = typing.get_type_hints(cls)
+        if part not in hints or not dataclasses.is_dataclass(hints[part]):
+            return None
+        cls = hints[part]
+    return cls
+
+
+def _type_name(tp: Any) -> str:
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join(_type_name(a) for a in typing.get_args(tp))
+    if origin is not None:
+        return (
+            getattr(origin, "__name__", str(origin))
+            + " of "
+            + ", ".join(_type_name(a) for a in typing.get_args(tp) if a is not Ellipsis)
+        )
+    return {type(None): "null", int: "an integer", float: "a number", bool: "true/false", str: "a string"}.get(
+        tp, getattr(tp, "__name__", str(tp))
+    )
+
+
+def _field_type(cls: type, full_key: str) -> Any:
+    tp: Any = cls
+    for part in [p for p in full_key.replace("[", ".[").split(".") if p]:
+        if part.startswith("["):  # an item of a list or tuple field: its element type
+            args = [a for a in typing.get_args(tp) if a is not Ellipsis]
+            tp = args[0] if args else None
+        elif dataclasses.is_dataclass(tp):
+            tp = typing.get_type_hints(tp).get(part)
+        else:
+            return None
+    return tp
+
+
+def _tuples(obj: Any) -> Any:
+    # OmegaConf gives lists for tuple fields: give the dataclass its declared types back
+    if not dataclasses.is_dataclass(obj):
+        return obj
+    hints = typing.get_type_hints(type(obj))
+    changes = {}
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if dataclasses.is_dataclass(value):
+            changes[f.name] = _tuples(value)
+        elif isinstance(value, list) and typing.get_origin(hints.get(f.name)) is tuple:
+            changes[f.name] = tuple(value)
+    return dataclasses.replace(obj, **changes) if changes else obj
+
+
+def structured(cls: type[C], data: Mapping[str, Any] | None, prefix: str) -> C:
+    """An instance of the schema ``cls`` from plain data (a dict, or a ``DictConfig`` group).
+
+    Args:
+        cls: the group's dataclass.
+        data: the group's keys; missing ones take the dataclass's defaults.
+        prefix: the group's name in messages (``algo``, ``gp``, ...).
+
+    Raises:
+        ValueError: an unknown key (the message lists the accepted ones), a value of the wrong
+            type (the message names the type), or a value the dataclass refuses.
+
+    Examples:
+        >>> from dataclasses import dataclass
+        >>> @dataclass
+        ... class Fit:
+        ...     seeds: int = 10
+        >>> structured(Fit, {"seeds": "3"}, "fitness")
+        Fit(seeds=3)
+        >>> structured(Fit, {"seeds": "many"}, "fitness")
+        Traceback (most recent call last):
+        ...
+        ValueError: fitness.seeds='many' is invalid: must be an integer
+        >>> structured(Fit, {"seed": 1}, "fitness")
+        Traceback (most recent call last):
+        ...
+        ValueError: unknown key fitness.seed; accepted: ['seeds']
+    """
+    if isinstance(data, DictConfig):
+        data = OmegaConf.to_container(data, resolve=True)
+    if data is not None and not isinstance(data, Mapping):
+        raise ValueError(f"{prefix}={data!r} is invalid: must be a mapping of {sorted(_names(cls))}")
+    schema = OmegaConf.structured(cls)
+    _unfreeze(schema)
+    try:
+        merged = OmegaConf.merge(schema, dict(data or {}))
+        obj = OmegaConf.to_object(merged)
+    except ConfigKeyError as err:
+        path = str(err.full_key or err.key or "")
+        where = path.rpartition(".")[0]
+        inner = _schema_at(cls, where) or cls
+        raise ValueError(f"unknown key {prefix}.{path}; accepted: {sorted(_names(inner))}") from None
+    except ValidationError as err:
+        path = str(err.full_key or err.key or "")
+        if not path:
+            raise ValueError(f"{prefix}: {err.msg.splitlines()[0]}") from None
+        tp = _field_type(cls, path)
+        bad = err.msg.split("Value '", 1)[-1].split("' of type", 1)[0] if "Value '" in err.msg else None
+        what = f"must be {_type_name(tp)}" if tp is not None else err.msg.splitlines()[0]
+        shown = f"={bad!r}" if bad is not None else ""
+        raise ValueError(f"{prefix}.{path}{shown} is invalid: {what}") from None
+    except OmegaConfBaseException as err:
+        raise ValueError(f"{prefix}: {str(err).splitlines()[0]}") from None
+    return _tuples(obj)
+
+
+def _names(cls: type) -> list[str]:
+    return [f.name for f in dataclasses.fields(cls)]
