@@ -25,7 +25,7 @@ import random
 import time
 
 from revolverl import tasks
-from revolverl.evaluate import EvalSpec, Evaluator
+from revolverl.evaluation import EvalSpec, Evaluator
 from revolverl.gp import make_pset, make_toolbox
 from revolverl.gp.operators import GPConfig
 from revolverl.gp.program import RewardProgram

@@ -3,8 +3,8 @@
 For each GP seed, two evolve runs of the same GP (population, generations, seed) on Taxi
 with the native env and PPO, by default the README's main job (`gp.pop=24
 gp.generations=6`, 200k frames, population jobs of ``evaluator.batch=12``):
-``gp.fidelity=full`` (the paper: every new program trains ``algo.frames``) and
-``gp.fidelity=halving`` (eta 4 and 2 rungs, the config default: every new program trains
+``gp.fidelity.kind=full`` (the paper: every new program trains ``algo.frames``) and
+``gp.fidelity.kind=halving`` (eta 4 and 2 rungs, the config default: every new program trains
 1/4 of the budget, the best quarter go on, resumed, to the full budget; Taxi with 64 envs
 finishes no episode in its first 12,800 frames, so a lowest rung of 1/9 is too short for
 it). Compute is the environment frames of all trainings (the
@@ -41,8 +41,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def evolve(out: Path, fidelity: str, args: argparse.Namespace, seed: int) -> dict:
     """Run recipes/evolve.py; return its frames, final best fitness, wall time and the best's fidelity."""
     cmd = [sys.executable, str(ROOT / "recipes/evolve.py"), "env=taxi", "experiment=quick", f"gp.pop={args.pop}",
-           f"gp.generations={args.generations}", f"algo.frames={args.frames}", f"gp.fidelity={fidelity}",
-           f"gp.halving_eta={args.eta}", f"gp.halving_rungs={args.rungs}", f"evaluator.batch={args.batch}",
+           f"gp.generations={args.generations}", f"algo.frames={args.frames}", f"gp.fidelity.kind={fidelity}",
+           f"gp.fidelity.eta={args.eta}", f"gp.fidelity.rungs={args.rungs}", f"evaluator.batch={args.batch}",
            f"seed={seed}", f"evaluator.workers={args.workers}", "compare_original=false", "logger.mode=disabled",
            f"hydra.run.dir={out}"]  # fmt: skip
     t0 = time.perf_counter()
@@ -67,8 +67,8 @@ def main() -> None:
     p.add_argument("--frames", type=int, default=200_000)
     p.add_argument("--batch", type=int, default=12, help="evaluator.batch (1: one training per job)")
     p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--eta", type=int, default=4, help="gp.halving_eta")
-    p.add_argument("--rungs", type=int, default=2, help="gp.halving_rungs")
+    p.add_argument("--eta", type=int, default=4, help="gp.fidelity.eta")
+    p.add_argument("--rungs", type=int, default=2, help="gp.fidelity.rungs")
     args = p.parse_args()
     runs: dict[str, list[dict]] = {"full": [], "halving": []}
     with tempfile.TemporaryDirectory() as tmp:

@@ -1,5 +1,6 @@
 # recipes/evolve.py: the GP outer loop.
 defaults:
+  - evolve_schema   # seed, resume, compare_original: declared in revolverl.api.config.EvolveConfig
   - algo: ppo
   - env: taxi
   - optional algo_env: ${algo}_${env}   # the task's settings for this learner (conf/algo_env/)
@@ -10,9 +11,9 @@ defaults:
   - _self_
   - optional experiment: null   # last: an experiment overrides the keys below too
 
-seed: 0
-resume: null       # a run directory to continue
-compare_original: false  # after the search, train the original reward with the same settings, for reference
+# seed: 0                  drives the GP and the training seeds 1000 seed + i
+# resume: null             a run directory to continue
+# compare_original: false  after the search, train the original reward on the same seeds, for reference
 
 hydra:
   run:

@@ -1,13 +1,14 @@
 # recipes/train.py: one training run (PPO, or algo=dqn) with one reward.
 defaults:
+  - train_schema   # reward, seed: declared in revolverl.api.config.TrainConfig
   - algo: ppo
   - env: cartpole
   - optional algo_env: ${algo}_${env}   # the task's settings for this learner (conf/algo_env/)
   - optional experiment: null
   - _self_
 
-reward: original   # original | no_penalty | expr:<prefix expression> | file:<reward json>
-seed: 0
+# reward: original   original | no_penalty | expr:<prefix expression> | file:<reward json>
+# seed: 0
 
 hydra:
   run:

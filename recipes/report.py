@@ -22,10 +22,10 @@ from pathlib import Path
 import hydra
 from _common import UserError, run_cleanly
 from omegaconf import DictConfig, OmegaConf
-
-from revolverl.analysis import plot_generations, plot_tree_sizes
 from revolverl.compare import table2
 from revolverl.evaluate import read_journal
+
+from revolverl.analysis import plot_generations, plot_tree_sizes
 from revolverl.gp.program import RewardProgram
 from revolverl.runtime.files import atomic_write_text
 

@@ -12,7 +12,7 @@ import torch
 from omegaconf import OmegaConf
 
 from revolverl import baselines, tasks
-from revolverl.compare import table2, table2_column
+from revolverl.analysis import table2, table2_column
 from revolverl.envs import make_env
 from revolverl.rl import PPOConfig, evaluate
 from revolverl.rl.networks import make_actor_critic

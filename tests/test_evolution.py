@@ -14,7 +14,7 @@ import pytest
 import torch
 
 from revolverl import tasks
-from revolverl.evaluate import EvalResult, EvalSpec, Evaluator, evaluate_expression, read_journal
+from revolverl.evaluation import EvalResult, EvalSpec, Evaluator, evaluate_expression, read_journal
 from revolverl.gp import RewardProgram
 from revolverl.gp.evolution import Evolution, EvolutionConfig
 
@@ -290,7 +290,7 @@ def test_same_config_and_seed_give_an_identical_journal(tmp_path):
 
 def test_successive_halving_promotes_the_best_and_resumes_them(tmp_path):
     """gp.fidelity=halving: all new programs train 1/4 of the budget, the best half resume to the full one."""
-    from revolverl.evaluate import Fidelity
+    from revolverl.evaluation import Fidelity
 
     algo = {**MOCK_ALGO, "frames": 2048, "frames_per_batch": 256}
     spec = EvalSpec(task="mock", task_options={}, algo=algo, seeds=[0], fidelity=Fidelity("halving", eta=2, rungs=3))
@@ -352,7 +352,7 @@ def test_batched_evaluation_scores_groups_with_the_population_trainer(tmp_path):
      (1, 12, 2, [1]), (0, 12, 2, []), (3, 12, 8, [1, 1, 1]), (7, 2, 1, [2, 2, 2, 1])],
 )  # fmt: skip
 def test_population_jobs_are_even_and_fill_the_workers(n, size, workers, sizes):
-    from revolverl.evaluate import _groups
+    from revolverl.evaluation.evaluator import _groups
 
     groups = _groups(list(range(n)), size, workers)
     assert [len(g) for g in groups] == sizes
@@ -361,7 +361,7 @@ def test_population_jobs_are_even_and_fill_the_workers(n, size, workers, sizes):
 
 def test_halving_with_population_jobs_resumes_survivors_across_jobs(tmp_path):
     """gp.fidelity=halving with evaluator.batch: rungs are population jobs; survivors of two jobs go on in one."""
-    from revolverl.evaluate import Fidelity
+    from revolverl.evaluation import Fidelity
 
     algo = {**MOCK_ALGO, "frames": 2048, "frames_per_batch": 256}
     halving = Fidelity("halving", eta=2, rungs=2)
@@ -391,7 +391,7 @@ def test_halving_with_population_jobs_resumes_survivors_across_jobs(tmp_path):
 
 def test_halving_a_failed_survivor_sets_no_floor():
     """A program that fails at the full budget scores `worst`; the programs dropped earlier keep their own figures."""
-    from revolverl.evaluate import Fidelity
+    from revolverl.evaluation import Fidelity
 
     features = tasks.get("mock").features
 

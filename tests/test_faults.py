@@ -9,11 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from revolverl.runtime.backends import Backend, JobFailed
-from revolverl.evaluate import EvalResult, EvalSpec, Evaluator, read_journal
+from revolverl.evaluation import EvalResult, EvalSpec, Evaluator, read_journal
 from revolverl.gp import RewardProgram
 from revolverl.gp.evolution import Evolution, EvolutionConfig, previous_checkpoint
-from revolverl.runtime.journal import append_jsonl, read_jsonl
+from revolverl.runtime import Backend, JobFailed, append_jsonl, read_jsonl
 
 F = {"x": float, "y": float}
 

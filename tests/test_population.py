@@ -9,7 +9,7 @@ import torch
 from revolverl import tasks
 from revolverl.analysis import permutation_test
 from revolverl.envs import make_env
-from revolverl.fitness import score_seed
+from revolverl.evaluation import score_seed
 from revolverl.rl import PPOConfig, PPOLearner, train
 from revolverl.rl.batched_ppo import BatchedActorCritic, _Update
 from revolverl.rl.loss import FusedPPOLoss

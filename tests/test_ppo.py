@@ -15,7 +15,7 @@ from torchrl.objectives.value import GAE
 
 from revolverl import tasks
 from revolverl.envs import make_env
-from revolverl.fitness import combine, run_seed
+from revolverl.evaluation import combine, run_seed
 from revolverl.rl import PPOConfig, evaluate, train
 from revolverl.rl.loss import FusedPPOLoss
 from revolverl.rl.networks import RunningNorm, make_actor_critic

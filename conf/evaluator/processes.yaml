@@ -1,6 +1,7 @@
 # One worker process per core (workers: null), each training one program at a time.
+# Keys (backend, workers, address, retries, timeout, batch): revolverl.api.config.EvaluatorConfig.
+defaults:
+  - schema
+  - _self_
+
 backend: processes
-workers: null
-retries: 2         # further attempts for a training whose worker died or that timed out
-timeout: null      # seconds one training may run before its worker is stopped (null: no limit)
-batch: 1          # learners trained together in one population job (PPO): at most batch // fitness.seeds programs a job

@@ -1,4 +1,7 @@
-# Fitness of a reward program: F averaged over training seeds (revolverl.fitness).
-mode: total        # total (F_train + F_post) | post | train
-seeds: 10          # training seeds per program (paper: 10)
-worst: -1.0e9      # fitness of a program whose training fails or is non-finite
+# Fitness of a reward program (revolverl.api.config.FitnessConfig, where every key is declared):
+#   fitness.mode   total (F_train + F_post, the paper's) | post | train (its ablation)
+#   fitness.seeds  training seeds per program (the paper's: 10), 1000 seed + i (revolverl.evaluation.seeds)
+#   fitness.worst  fitness of a program whose training fails or is non-finite (ours)
+defaults:
+  - schema
+  - _self_

@@ -123,13 +123,22 @@ class Evaluator:
             self.cache[k].checkpoints = None
         return [self.cache[k] for k in keys]
 
-    def runs(self, rewards: Sequence[str], seeds: Sequence[int], gen: int | None = None) -> list[EvalResult]:
+    def runs(
+        self,
+        rewards: Sequence[str],
+        seeds: Sequence[int],
+        gen: int | None = None,
+        detail: bool | None = None,
+        on_result: Callable[[EvalResult], None] | None = None,
+    ) -> list[EvalResult]:
         """One full-budget training per (reward, seed), in parallel on the backend, each journaled as it ends.
 
         Args:
             rewards: reward specs (``original``, ``expr:...``, ``file:...``) or baseline names.
             seeds: the training seeds of every reward.
             gen: the generation asking, if any.
+            detail: keep the runs' per-episode details (None: ``spec.detail``).
+            on_result: called with each new result as it is journaled (a progress bar).
 
         Returns:
             The results, reward by reward and seed by seed; those already in the cache (this
@@ -137,22 +146,25 @@ class Evaluator:
         """
         self._gen = gen
         wanted = [(r, s) for r in rewards for s in seeds]
-        calls = [(self.spec, r, s) for r, s in wanted if cache_key(r, s) not in self.cache]
+        spec = self.spec if detail is None else dataclasses.replace(self.spec, detail=detail)
+        calls = [(spec, r, s) for r, s in wanted if cache_key(r, s) not in self.cache]
         self.hits += len(wanted) - len(calls)
         for i, result in self.backend.map_unordered(self.run_fn, calls):
             if isinstance(result, JobFailed):  # the worker died or hung on every attempt
                 _, r, s = calls[i]
                 result = EvalResult(r, r, self.spec.worst, error=result.error, seed=s,
                                     seeds=[RunRecord(seed=s, reward=r, error=result.error)])  # fmt: skip
-            self._record(result)
+            self._record(result, spec.detail)
+            if on_result is not None:
+                on_result(result)
         return [self.cache[cache_key(r, s)] for r, s in wanted]
 
-    def _record(self, result: EvalResult) -> None:
+    def _record(self, result: EvalResult, detail: bool | None = None) -> None:
         if result.gen is None:
             result.gen = self._gen
         self.cache[result.cache_key] = result
         if self.journal is not None:
-            append_jsonl(self.journal, result.to_json(detail=self.spec.detail))
+            append_jsonl(self.journal, result.to_json(detail=self.spec.detail if detail is None else detail))
 
     def _rank_below_survivors(self, reached: dict[str, int], rungs: int) -> None:
         """A program dropped at a rung scores at most the lowest score of those that went on.

@@ -116,6 +116,7 @@ def structured(cls: type[C], data: Mapping[str, Any] | None, prefix: str) -> C:
         data = OmegaConf.to_container(data, resolve=True)
     if data is not None and not isinstance(data, Mapping):
         raise ValueError(f"{prefix}={data!r} is invalid: must be a mapping of {sorted(_names(cls))}")
+    _check_groups(cls, data or {}, prefix)
     schema = OmegaConf.structured(cls)
     _unfreeze(schema)
     try:
@@ -125,19 +126,38 @@ def structured(cls: type[C], data: Mapping[str, Any] | None, prefix: str) -> C:
         path = str(err.full_key or err.key or "")
         where = path.rpartition(".")[0]
         inner = _schema_at(cls, where) or cls
-        raise ValueError(f"unknown key {prefix}.{path}; accepted: {sorted(_names(inner))}") from None
+        raise ValueError(f"unknown key {_join(prefix, path)}; accepted: {sorted(_names(inner))}") from None
     except ValidationError as err:
         path = str(err.full_key or err.key or "")
         if not path:
-            raise ValueError(f"{prefix}: {err.msg.splitlines()[0]}") from None
+            raise ValueError(f"{prefix or 'config'}: {err.msg.splitlines()[0]}") from None
         tp = _field_type(cls, path)
         bad = err.msg.split("Value '", 1)[-1].split("' of type", 1)[0] if "Value '" in err.msg else None
         what = f"must be {_type_name(tp)}" if tp is not None else err.msg.splitlines()[0]
         shown = f"={bad!r}" if bad is not None else ""
-        raise ValueError(f"{prefix}.{path}{shown} is invalid: {what}") from None
+        raise ValueError(f"{_join(prefix, path)}{shown} is invalid: {what}") from None
     except OmegaConfBaseException as err:
-        raise ValueError(f"{prefix}: {str(err).splitlines()[0]}") from None
+        raise ValueError(f"{prefix or 'config'}: {str(err).splitlines()[0]}") from None
     return _tuples(obj)
+
+
+def _check_groups(cls: type, data: Mapping[str, Any], prefix: str) -> None:
+    # a scalar where the schema has a nested group (``gp.fidelity=halving`` for ``gp.fidelity.kind``):
+    # OmegaConf's own message loses the key, so name it here
+    hints = typing.get_type_hints(cls)
+    for key, value in data.items():
+        tp = hints.get(key)
+        if tp is None or not dataclasses.is_dataclass(tp):
+            continue
+        where = _join(prefix, key)
+        if not isinstance(value, Mapping):
+            fields = _names(tp)
+            raise ValueError(f"{where}={value!r} is invalid: a group of {fields} (e.g. {where}.{fields[0]}=...)")
+        _check_groups(tp, value, where)
+
+
+def _join(prefix: str, path: str) -> str:
+    return f"{prefix}.{path}" if prefix else path
 
 
 def _names(cls: type) -> list[str]:

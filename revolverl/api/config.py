@@ -1,0 +1,282 @@
+"""The config schemas: one dataclass per group of ``conf/``, and one per recipe holding its groups.
+
+``conf/<group>/*.yaml`` only pick values; the fields, their types, their defaults and their
+documentation are here (and, for ``algo``, in :class:`~revolverl.rl.PPOConfig` /
+:class:`~revolverl.rl.DQNConfig`; for ``gp``, in :class:`~revolverl.gp.evolution.EvolutionConfig`,
+:class:`~revolverl.gp.GPConfig` and :class:`~revolverl.evaluation.Fidelity`). Plain data (a Hydra
+config, a dict) becomes a typed config through :func:`load`, which refuses unknown keys and wrong
+types in every group by the one mechanism of :func:`revolverl.runtime.config.structured`.
+Settings the paper gives are marked *paper*; the others are ours.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, TypeVar
+
+from omegaconf import DictConfig, OmegaConf
+
+from revolverl.evaluation import FITNESS_MODES, Fidelity
+from revolverl.evaluation.seeds import HALF
+from revolverl.gp.evolution import EvolutionConfig
+from revolverl.rl import AlgoConfig, algo_config
+from revolverl.runtime.backends import BACKENDS
+from revolverl.runtime.config import structured
+from revolverl.runtime.tracking import MODES
+
+C = TypeVar("C")
+
+
+@dataclass
+class EnvConfig:
+    """The ``env`` group: the task and its options (``conf/env/<name>.yaml``).
+
+    Attributes:
+        name: the task's registry name (:func:`revolverl.tasks.names`).
+        options: the task factory's options (e.g. ``native``, ``batched_physics``).
+        quick_frames: ``algo.frames`` under ``experiment=quick`` (ours).
+    """
+
+    name: str = "taxi"
+    options: dict[str, Any] = field(default_factory=dict)
+    quick_frames: int = 100_000
+
+
+@dataclass
+class GPGroup(EvolutionConfig):
+    """The ``gp`` group: evolution (the paper's settings), ``shape`` (trees, ours) and ``fidelity`` (ours).
+
+    The evolution fields are :class:`~revolverl.gp.evolution.EvolutionConfig`'s (pop 50, 100
+    generations, cxpb 0.8, mutpb 0.1, tournament 5, elitism 1: the paper's; ``hof_size`` ours);
+    ``shape`` is :class:`~revolverl.gp.GPConfig` (the paper gives no heights or constant range);
+    ``fidelity`` is :class:`~revolverl.evaluation.Fidelity` (``full`` is the paper's protocol).
+    """
+
+    fidelity: Fidelity = field(default_factory=Fidelity)
+
+    def evolution(self) -> EvolutionConfig:
+        """The :class:`EvolutionConfig` part (what :class:`~revolverl.gp.evolution.Evolution` takes)."""
+        names = [f.name for f in dataclasses.fields(EvolutionConfig)]
+        return EvolutionConfig(**{n: getattr(self, n) for n in names})
+
+
+@dataclass
+class FitnessConfig:
+    """The ``fitness`` group: how a program's trainings make its fitness.
+
+    Attributes:
+        mode: ``total`` (F_train + F_post, the paper's), ``post`` or ``train`` (its ablation).
+        seeds: training seeds per program (the paper's: 10); at most 500
+            (:mod:`revolverl.evaluation.seeds`).
+        worst: fitness of a program whose training fails or is non-finite (ours).
+    """
+
+    mode: str = "total"
+    seeds: int = 10
+    worst: float = -1e9
+
+    def __post_init__(self):
+        if self.mode not in FITNESS_MODES:
+            raise ValueError(f"fitness.mode={self.mode!r}; accepted: {list(FITNESS_MODES)}")
+        if not 1 <= self.seeds <= HALF:
+            raise ValueError(f"fitness.seeds={self.seeds} is invalid: must be an integer in [1, {HALF}]")
+
+
+@dataclass
+class EvaluatorConfig:
+    """The ``evaluator`` group: where trainings run (``conf/evaluator/<backend>.yaml``; all ours).
+
+    Attributes:
+        backend: ``serial`` (this process), ``processes`` (a worker pool) or ``ray``.
+        workers: processes for ``processes``, CPUs of a local Ray (null: one per core).
+        address: a Ray cluster (``ray://host:10001`` or ``auto``; null: a local Ray).
+        retries: further attempts for a training whose worker died or that timed out.
+        timeout: seconds one training may run before its worker is stopped (null: no limit).
+        batch: learners trained together in one population job (PPO): at most
+            ``batch // fitness.seeds`` programs a job; 1: one program a job.
+    """
+
+    backend: str = "processes"
+    workers: int | None = None
+    address: str | None = None
+    retries: int = 2
+    timeout: float | None = None
+    batch: int = 1
+
+    def __post_init__(self):
+        if self.backend not in BACKENDS:
+            raise ValueError(f"unknown evaluator {self.backend!r}; accepted: {list(BACKENDS)}")
+        if self.batch < 1:
+            raise ValueError(f"evaluator.batch={self.batch!r} is invalid: must be an integer >= 1")
+
+
+@dataclass
+class LoggerConfig:
+    """The ``logger`` group: wandb beside the plain files (``conf/logger/wandb.yaml``).
+
+    Attributes:
+        mode: ``offline`` (nothing leaves the machine), ``online`` or ``disabled``.
+        project, group, tags: wandb run metadata.
+    """
+
+    mode: str = "offline"
+    project: str = "revolverl"
+    group: str | None = None
+    tags: list[str] = field(default_factory=list)
+
+    def __post_init__(self):
+        if self.mode not in MODES:
+            raise ValueError(f"logger.mode={self.mode!r}; accepted: {list(MODES)}")
+
+
+@dataclass
+class EvolveConfig:
+    """``recipes/evolve.py``'s config (``conf/config.yaml``): the GP search.
+
+    Attributes:
+        seed: drives the GP, and the training seeds (:func:`~revolverl.evaluation.search_seeds`).
+        resume: a run directory to continue (null: a new run).
+        compare_original: after the search, train the original reward on the same seeds.
+    """
+
+    env: EnvConfig = field(default_factory=EnvConfig)
+    algo: Any = field(default_factory=lambda: {"name": "ppo"})
+    gp: GPGroup = field(default_factory=GPGroup)
+    fitness: FitnessConfig = field(default_factory=FitnessConfig)
+    evaluator: EvaluatorConfig = field(default_factory=EvaluatorConfig)
+    logger: LoggerConfig = field(default_factory=LoggerConfig)
+    seed: int = 0
+    resume: str | None = None
+    compare_original: bool = False
+
+
+@dataclass
+class CompareConfig:
+    """``recipes/compare.py``'s config (``conf/compare.yaml``): rewards trained on the same seeds.
+
+    Attributes:
+        rewards: each ``original``, ``no_penalty``, ``expr:<prefix expression>``, ``file:<reward json>``
+            or a baseline's name; the first is the reference.
+        seeds: training seeds per reward (the paper: 10 to 50), those of
+            :func:`~revolverl.evaluation.comparison_seeds`: disjoint from every search's.
+        seed: picks the block of seeds.
+        eval_episodes: greedy episodes per trained policy (F_post, TAC, control costs; the paper's Fig. 6: 100).
+        threshold: learning speed: frames to reach this fraction of the way to the final fitness (ours).
+        permutations: of the permutation test (the paper's: 10^5).
+        resume: a compare run directory: trainings already in its journal are kept.
+        baselines: settings per baseline (``conf/baselines/default.yaml``).
+    """
+
+    env: EnvConfig = field(default_factory=EnvConfig)
+    algo: Any = field(default_factory=lambda: {"name": "ppo"})
+    evaluator: EvaluatorConfig = field(default_factory=EvaluatorConfig)
+    logger: LoggerConfig = field(default_factory=LoggerConfig)
+    baselines: dict[str, Any] = field(default_factory=dict)
+    rewards: list[str] = field(default_factory=lambda: ["original"])
+    seeds: int = 3
+    seed: int = 0
+    eval_episodes: int = 100
+    threshold: float = 0.9
+    permutations: int = 100_000
+    resume: str | None = None
+
+    def __post_init__(self):
+        for key, low in (("seeds", 1), ("eval_episodes", 2), ("permutations", 1)):
+            if getattr(self, key) < low:
+                raise ValueError(f"{key}={getattr(self, key)} is invalid: must be an integer >= {low}")
+        if not 0.0 < self.threshold <= 1.0:
+            raise ValueError(f"threshold={self.threshold} is invalid: must be in (0, 1]")
+
+
+@dataclass
+class TrainConfig:
+    """``recipes/train.py``'s config (``conf/train.yaml``): one training with one reward.
+
+    Attributes:
+        reward: ``original``, ``no_penalty``, ``expr:<prefix expression>`` or ``file:<reward json>``.
+        seed: the training seed.
+    """
+
+    env: EnvConfig = field(default_factory=EnvConfig)
+    algo: Any = field(default_factory=lambda: {"name": "ppo"})
+    reward: str = "original"
+    seed: int = 0
+
+
+SCHEMAS = (EvolveConfig, CompareConfig, TrainConfig)
+
+
+def load(schema: type[C], data: Mapping[str, Any] | DictConfig | C | None = None, **overrides: Any) -> C:
+    """A typed recipe config from plain data: every group checked, ``algo`` made its learner's config.
+
+    A top-level key of another recipe's schema (a shared ``experiment`` file sets ``gp`` for
+    evolve and train alike) is ignored; any other unknown key is refused.
+
+    Args:
+        schema: :class:`EvolveConfig`, :class:`CompareConfig` or :class:`TrainConfig`.
+        data: the config (a Hydra ``DictConfig``, a nested dict, or already a ``schema``).
+        overrides: top-level keys to set on top of ``data``.
+
+    Raises:
+        ValueError: an unknown key, a wrong type or an invalid value, named in one line.
+
+    Examples:
+        >>> cfg = load(TrainConfig, {"env": {"name": "mock"}, "algo": {"frames": "2048"}})
+        >>> cfg.algo.frames, type(cfg.algo).__name__
+        (2048, 'PPOConfig')
+        >>> load(TrainConfig, {"algo": {"frames": "many"}})
+        Traceback (most recent call last):
+        ...
+        ValueError: algo.frames='many' is invalid: must be an integer
+    """
+    if isinstance(data, schema):
+        return dataclasses.replace(data, **overrides) if overrides else data
+    if isinstance(data, DictConfig):
+        data = OmegaConf.to_container(data, resolve=True)
+    data = {**dict(data or {}), **overrides}
+    own = {f.name for f in dataclasses.fields(schema)}
+    others = {f.name for s in SCHEMAS for f in dataclasses.fields(s)} - own
+    data = {k: v for k, v in data.items() if k not in others}
+    algo = data.pop("algo", None) or {}
+    cfg = structured(schema, data, "")
+    cfg.algo = algo if not isinstance(algo, Mapping) else algo_config(algo)
+    return cfg
+
+
+def algo_of(cfg: EvolveConfig | CompareConfig | TrainConfig) -> AlgoConfig:
+    """The learner's typed config of a loaded recipe config."""
+    return cfg.algo
+
+
+def _plain(obj: Any) -> Any:
+    if dataclasses.is_dataclass(obj):
+        return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, list | tuple):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, dict):
+        return {k: _plain(v) for k, v in obj.items()}
+    return obj
+
+
+def group_defaults() -> dict[tuple[str, str], dict[str, Any]]:
+    """The defaults of every group as plain data, by (group, name): what ``conf/`` extends.
+
+    ``("algo", "ppo_schema")`` and ``("algo", "dqn_schema")`` (one per registered learner),
+    ``("gp", "schema")``, ``("fitness", "schema")``, ``("evaluator", "schema")``,
+    ``("logger", "schema")``, and the top-level keys of each recipe, ``(None, "<recipe>_schema")``.
+    """
+    from revolverl.rl import ALGOS
+
+    out: dict[tuple[str, str], dict[str, Any]] = {}
+    for name, learner in ALGOS.items():
+        out[("algo", f"{name}_schema")] = {"name": name, **_plain(learner.config())}
+    for group, schema in (("gp", GPGroup), ("fitness", FitnessConfig), ("evaluator", EvaluatorConfig),
+                          ("logger", LoggerConfig)):  # fmt: skip
+        out[(group, "schema")] = _plain(schema())
+    groups = {"env", "algo", "gp", "fitness", "evaluator", "logger", "baselines"}
+    for recipe, schema in (("evolve", EvolveConfig), ("compare", CompareConfig), ("train", TrainConfig)):
+        top = _plain(schema())
+        out[(None, f"{recipe}_schema")] = {k: v for k, v in top.items() if k not in groups}
+    return out

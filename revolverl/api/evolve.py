@@ -1,0 +1,163 @@
+"""``revolverl.evolve``: the GP search of a config, its outputs, and the original reward beside it."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from revolverl.api.config import EvolveConfig, load
+from revolverl.api.runs import make_backend, make_task, run_dir, save_config, tracker
+from revolverl.evaluation import EvalResult, EvalSpec, Evaluator, search_seeds
+from revolverl.gp.evolution import Evolution, GenerationStats
+from revolverl.gp.program import RewardProgram
+from revolverl.rl import PPOConfig, algo_dict
+from revolverl.runtime import RunLock, atomic_write_text, write_csv, write_json
+
+CHECKPOINTS = ("checkpoint.json", "checkpoint.prev.json")
+
+
+@dataclass
+class EvolveResult:
+    """What an evolve run gives back (and wrote to ``run_dir``).
+
+    Attributes:
+        run_dir: the run directory.
+        best: the best program found; fitness: its fitness.
+        generations: generations completed after the initial one.
+        logbook: one row per generation (fitness, sizes, F_train and F_post of best and mean).
+        results: every program's result, by canonical key.
+        reference: the original reward's mean figures on the same seeds (``compare_original``).
+    """
+
+    run_dir: Path
+    best: RewardProgram
+    fitness: float
+    generations: int
+    logbook: list[GenerationStats]
+    results: dict[str, EvalResult] = field(repr=False)
+    reference: dict[str, float] | None = None
+
+    def lines(self, task: str) -> list[str]:
+        """The lines a recipe prints at the end."""
+        out = [f"best reward for {task}: {self.best.to_infix()}  (fitness {self.fitness:.4g}) -> {self.run_dir}"]
+        if self.reference is not None:
+            res = self.results.get(self.best.key)
+            post = res.F_post if res is not None else float("nan")
+            ref = self.reference
+            out.append(f"F_post (end-goal metric after training): best evolved {post:.4g}, original reward "
+                       f"{ref['F_post']:.4g} (M > 0 in {ref['post_episodes_scoring']} of "
+                       f"{ref['post_episodes']} evaluation episodes)")  # fmt: skip
+        return out
+
+
+def reference_of(runs: list[EvalResult]) -> dict[str, float]:
+    """The original reward's mean fitness components over its single-seed runs."""
+    records = [r for run in runs for r in run.seeds]
+    out = {k: sum(getattr(r, k) for r in records) / len(records) for k in ("F_total", "F_train", "F_post")}
+    post = [m for r in records for m in r.post_fitness]
+    return out | {"post_episodes": len(post), "post_episodes_scoring": sum(m > 0 for m in post)}
+
+
+def _reference_lines(best: RewardProgram, result: EvalResult, reference: dict) -> list[str]:
+    keys = ("F_total", "F_train", "F_post")
+    mean = [sum(getattr(s, k) for s in result.seeds) / len(result.seeds) for k in keys]
+    rows = [("best evolved", *mean, f"`{best.to_infix()}`"),
+            ("original reward", *(reference[k] for k in keys), "the task's own")]  # fmt: skip
+    lines = ["", "## Against the original reward (same settings and seeds)", ""]
+    lines += ["| reward | F_total | F_train | F_post | |", "| --- | --- | --- | --- | --- |"]
+    lines += [f"| {name} | {a:.4g} | {b:.4g} | {c:.4g} | {d} |" for name, a, b, c, d in rows]
+    n, k = reference["post_episodes"], reference["post_episodes_scoring"]
+    lines += ["", f"The original reward's policy scored M > 0 in {k} of {n} evaluation episodes."]
+    return lines
+
+
+def write_outputs(out: Path, evo: Evolution, task: str, results: dict, reference: dict | None = None) -> None:
+    """``logbook.csv``, ``best_reward.json``, ``hall_of_fame.json`` and ``summary.md`` of the state so far."""
+    rows = [asdict(s) for s in evo.logbook]
+    write_csv(out / "logbook.csv", list(rows[0]), [list(r.values()) for r in rows])
+    best, fitness = evo.best()
+    best.save(out / "best_reward.json", fitness=fitness, task=task, run=str(out), generation=evo.gen)
+    programs = [(RewardProgram(ind, evo.features), ind.fitness.values[0]) for ind in evo.hof]
+    hof = [{"expression": str(p), "infix": p.to_infix(), "key": p.key, "fitness": f,
+            "fidelity": results[p.key].fidelity if p.key in results else None} for p, f in programs]  # fmt: skip
+    write_json(out / "hall_of_fame.json", {"task": task, "programs": hof})
+    lines = [f"# Evolved rewards for `{task}`", "", f"Generations completed: {evo.gen}", ""]
+    lines += ["| rank | fitness | reward (infix) | simplified |", "| --- | --- | --- | --- |"]
+    for i, (p, f) in enumerate(programs):
+        lines.append(f"| {i + 1} | {f:.4g} | `{p.to_infix()}` | `{p.simplified().to_infix()}` |")
+    if reference is not None and best.key in results and results[best.key].seeds:
+        lines += _reference_lines(best, results[best.key], reference)
+    atomic_write_text(out / "summary.md", "\n".join(lines) + "\n")
+
+
+def evolve(
+    config: EvolveConfig | Mapping[str, Any] | None = None, out: str | Path | None = None, progress: bool = True
+) -> EvolveResult:
+    """Evolve reward programs for a task (see :func:`revolverl.evolve`)."""
+    cfg = load(EvolveConfig, config)
+    algo = cfg.algo
+    task = make_task(cfg.env, algo)
+    if cfg.gp.fidelity.kind != "full" and not isinstance(algo, PPOConfig):
+        raise ValueError(f"gp.fidelity.kind={cfg.gp.fidelity.kind} resumes PPO learners; it needs algo=ppo")
+    if cfg.evaluator.batch > 1 and not isinstance(algo, PPOConfig):
+        raise ValueError(f"evaluator.batch={cfg.evaluator.batch} trains PPO populations; it needs algo=ppo")
+    out = run_dir(out, cfg.resume, CHECKPOINTS, "run directory")
+    spec = EvalSpec(task=task.name, task_options=dict(cfg.env.options), algo=algo_dict(algo),
+                    seeds=search_seeds(cfg.seed, cfg.fitness.seeds), mode=cfg.fitness.mode,
+                    worst=cfg.fitness.worst, fidelity=cfg.gp.fidelity)  # fmt: skip
+    with RunLock(out):
+        return _search(cfg, task, spec, out, progress)
+
+
+def _search(cfg: EvolveConfig, task: Any, spec: EvalSpec, out: Path, progress: bool) -> EvolveResult:
+    meta = {"task": task.name, "seed": cfg.seed}
+    evaluator = Evaluator(spec, make_backend(cfg.evaluator), journal=out / "evaluations.jsonl",
+                          batch=cfg.evaluator.batch)  # fmt: skip
+
+    def score(programs: list[RewardProgram]) -> list[EvalResult]:
+        results = evaluator.evaluate(programs, gen=evo.gen + 1)
+        evo.extra["cache_hits"] = evaluator.hits
+        evo.extra["frames"] = sum(r.frames for r in evaluator.programs().values())
+        return results
+
+    evo = Evolution(task.features, cfg.gp.evolution(), score, seed=cfg.seed)
+    try:
+        if cfg.resume:
+            evo.load(out / CHECKPOINTS[0], meta)
+        else:  # a resumed run keeps the config it started with
+            save_config(out, cfg)
+        track = tracker(cfg.logger, out, cfg, f"evolve-{task.name}-seed{cfg.seed}")
+
+        def log(stats: GenerationStats) -> None:
+            track.log({f"gen/{k}": v for k, v in asdict(stats).items()}, step=stats.gen)
+
+        if not cfg.resume:
+            evo.initialise()
+            evo.save(out / CHECKPOINTS[0], meta)
+            log(evo.logbook[-1])
+        bar = tqdm(total=cfg.gp.generations, initial=evo.gen, desc=f"evolve {task.name}", unit="gen",
+                   disable=not progress)  # fmt: skip
+        while not evo.done:
+            stats = evo.step()
+            evo.save(out / CHECKPOINTS[0], meta)
+            log(stats)
+            write_outputs(out, evo, task.name, evaluator.programs())
+            bar.update(1)
+            bar.set_postfix(best=f"{stats.best:.4g}", mean=f"{stats.mean:.4g}", hits=stats.cache_hits)
+        bar.close()
+        reference = None
+        if cfg.compare_original:  # the original reward on the search's seeds, in parallel, journaled
+            reference = reference_of(evaluator.runs(["original"], spec.seeds, detail=True))
+            write_json(out / "original_reward.json", reference)
+    finally:
+        evaluator.close()
+    results = evaluator.programs()
+    write_outputs(out, evo, task.name, results, reference)
+    best, fitness = evo.best()
+    track.summary({"best_fitness": fitness, "best_reward": best.to_infix(), "generations": evo.gen})
+    track.finish()
+    return EvolveResult(out, best, fitness, evo.gen, list(evo.logbook), results, reference)

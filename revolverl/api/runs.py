@@ -1,0 +1,74 @@
+"""What every API call shares: the task of a config, its run directory, its saved config, its tracker."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any
+
+from omegaconf import OmegaConf
+
+from revolverl import tasks
+from revolverl.api.config import EnvConfig, EvaluatorConfig, LoggerConfig
+from revolverl.rl import algo_dict
+from revolverl.runtime import Backend, Tracker
+from revolverl.runtime.files import atomic_write_text
+from revolverl.tasks import Task
+
+
+def make_task(env: EnvConfig, algo: Any) -> Task:
+    """The task of ``env``, checked against the learner (before any training starts)."""
+    task = tasks.get(env.name, **env.options)
+    algo.check_task(task)
+    return task
+
+
+def make_backend(e: EvaluatorConfig) -> Backend:
+    """The backend of the ``evaluator`` group."""
+    return Backend(e.backend, e.workers, e.address, e.retries, e.timeout)
+
+
+def plain(cfg: Any) -> dict[str, Any]:
+    """A loaded config as plain data (what ``config.yaml`` holds, and what loads back into it)."""
+
+    def walk(x: Any) -> Any:
+        if isinstance(x, dict):
+            return {k: walk(v) for k, v in x.items()}
+        if isinstance(x, list | tuple):
+            return [walk(v) for v in x]
+        return x
+
+    data = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)}
+    out = {k: walk(dataclasses.asdict(v)) if dataclasses.is_dataclass(v) else walk(v) for k, v in data.items()}
+    out["algo"] = walk(algo_dict(cfg.algo))
+    return out
+
+
+def save_config(run_dir: Path, cfg: Any) -> None:
+    """``config.yaml`` of a run, atomically."""
+    atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(OmegaConf.create(plain(cfg))))
+
+
+def run_dir(out: str | Path | None, resume: str | None, marker: str, what: str) -> Path:
+    """The directory a run writes: ``resume`` when set (it must hold ``marker``), else ``out``.
+
+    Raises:
+        ValueError: no directory given, or a ``resume`` that is not a run of this kind.
+    """
+    if resume:
+        path = Path(resume).expanduser()
+        markers = [marker] if isinstance(marker, str) else marker
+        if not any((path / m).is_file() for m in markers):
+            raise ValueError(f"resume={resume!r} is not a {what}: it has no {markers[0]}")
+        return path
+    if out is None:
+        raise ValueError("out= is required: the run directory to write (or resume= a run to continue)")
+    path = Path(out).expanduser()
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def tracker(logger: LoggerConfig, out: Path, cfg: Any, name: str) -> Tracker:
+    """The wandb tracker of a run (offline unless ``logger.mode=online``)."""
+    return Tracker(logger.mode, out, plain(cfg), project=logger.project, name=name, group=logger.group,
+                   tags=list(logger.tags))  # fmt: skip
