@@ -22,7 +22,8 @@ def main(cfg: DictConfig) -> None:
     out = output_dir()
     r = run_cleanly(lambda: revolverl.train(cfg, out=out)).record
     print(f"{cfg.env.name} / {r.reward}: F_train={r.F_train:.4g} F_post={r.F_post:.4g} F_total={r.F_total:.4g} "
-          f"original return={r.original_return_post:.4g} ({r.frames} frames, {r.wall_time:.0f} s) -> {out}")  # fmt: skip
+          f"original return={r.original_return_post:.4g} ({r.frames} frames, {r.wall_time:.0f} s)")  # fmt: skip
+    print(f"-> {out}")
 
 
 if __name__ == "__main__":

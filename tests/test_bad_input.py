@@ -1,4 +1,10 @@
-"""Bad input, one table: each case exits non-zero with one clear message and leaves earlier outputs intact."""
+"""Bad input, one table: each case stops with one clear message and leaves earlier outputs intact.
+
+Where our own checks refuse (every config group's schema, reward specs, files, run directories),
+the case runs in this process: the config is composed by Hydra's compose API, exactly as the recipe
+composes it, and goes through the recipe's own ``run_cleanly`` around the API call. Only the cases
+Hydra itself refuses (an unknown group option, an override of a key no group has) start the recipe.
+"""
 
 import hashlib
 import json
@@ -8,10 +14,28 @@ import sys
 from pathlib import Path
 
 import pytest
+import torch
+from hydra import compose, initialize_config_dir
+
+import revolverl
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "recipes"))
+from _common import run_cleanly  # noqa: E402  (the recipes' helpers: their folder is not a package)
+
 TINY_EVOLVE = ["env=mock", "gp.pop=4", "gp.generations=1", "algo.frames=512", "algo.frames_per_batch=512",
                "fitness.seeds=1", "evaluator=serial", "logger.mode=disabled"]  # fmt: skip
+CONFIGS = {"evolve": "config", "train": "train", "compare": "compare"}
+API = {"evolve": revolverl.evolve, "train": revolverl.train, "compare": revolverl.compare}
+
+
+def _compose(recipe: str, args: list[str]):
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        return compose(CONFIGS[recipe], overrides=args)
+
+
+def _in_process(recipe: str, out: Path, args: list[str]) -> None:
+    run_cleanly(lambda: API[recipe](_compose(recipe, args), out=out, progress=False))
 
 
 def _run(recipe: str, out: Path, *args: str) -> subprocess.CompletedProcess:
@@ -21,7 +45,7 @@ def _run(recipe: str, out: Path, *args: str) -> subprocess.CompletedProcess:
 
 def _snapshot(folder: Path) -> dict[str, str]:
     return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest() for p in folder.rglob("*")
-            if p.is_file() and ".hydra" not in p.parts}  # fmt: skip
+            if p.is_file() and ".hydra" not in p.parts and p.name != ".revolverl.lock"}  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -29,8 +53,7 @@ def earlier(tmp_path_factory):
     """A finished evolve run, variants of its checkpoint, and reward files: the outputs bad input must not touch."""
     base = tmp_path_factory.mktemp("earlier")
     run = base / "run"
-    proc = _run("evolve", run, *TINY_EVOLVE)
-    assert proc.returncode == 0, proc.stderr[-2000:]
+    revolverl.evolve(_compose("evolve", TINY_EVOLVE), out=run, progress=False)
     other_version = base / "other_version"
     shutil.copytree(run, other_version)
     ck = json.loads((other_version / "checkpoint.json").read_text())
@@ -42,47 +65,113 @@ def earlier(tmp_path_factory):
     return base
 
 
+NO_CUDA = pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has CUDA")
 CASES = [
-    # (recipe, arguments, the message, exit code); {earlier} is the folder of the fixture
-    ("train", ["env=bogus"], "Could not find 'env/bogus'", 1),
-    ("train", ["env=mock", "reward='expr:add(x_velocity, nope)'"], "token 'nope' at position 16", 2),
-    ("train", ["env=mock", "reward='expr:foo(x_velocity)'"], "unknown name; accepted: primitives ['add'", 2),
-    ("train", ["env=mock", "reward='expr:add(x_velocity'"], "expected ',': token 'end of input'", 2),
-    ("train", ["env=mock", "reward='expr:add(is_right, 1.0)'"], "feature is_right is bool but a float is needed", 2),
-    ("train", ["env=mock", "reward=bogus"], "unknown reward spec 'bogus'; accepted: original, no_penalty", 2),
-    ("train", ["env=cartpole", "reward=no_penalty"], "not defined for env 'cartpole'", 2),
-    ("train", ["env=mock", "algo.frames=-1"], "algo.frames=-1 is invalid", 2),
-    ("train", ["env=mock", "algo.lr=0"], "algo.lr=0 is invalid", 2),
-    ("train", ["env=mock", "algo.bogus=1"], "Could not override 'algo.bogus'", 1),
-    ("train", ["env=mock", "reward=file:/no/such.json"], "does not exist", 2),
-    ("train", ["env=mock", "reward=file:{earlier}/corrupt.json"], "corrupt.json' is not valid JSON", 2),
-    ("train", ["env=mock", "reward=file:{earlier}/not_a_reward.json"], "is not a RevolveRL reward program", 2),
-    ("evolve", ["gp.pop=0"], "gp.pop=0 is invalid", 2),
-    ("evolve", ["fitness.seeds=0"], "fitness.seeds=0 is invalid", 2),
-    ("evolve", ["algo.frames=-5"], "algo.frames=-5 is invalid", 2),
-    ("evolve", ["fitness.mode=both"], "fitness.mode='both'", 2),
-    ("evolve", ["gp.fidelity=bogus"], "gp.fidelity='bogus'; accepted: ['full', 'halving']", 2),
-    ("evolve", ["gp.fidelity=halving", "gp.halving_eta=1"], "gp.halving_eta=1 is invalid: must be an integer >= 2", 2),
-    ("evolve", ["evaluator.batch=0"], "evaluator.batch=0 is invalid: must be an integer >= 1", 2),
-    ("evolve", ["evaluator=bogus"], "Could not find 'evaluator/bogus'", 1),
-    ("evolve", ["evaluator.timeout=-1"], "evaluator.timeout=-1 is invalid", 2),
-    ("evolve", ["resume=/no/such/run"], "is not a run directory", 2),
-    ("evolve", ["resume={earlier}/run", "env=cartpole"], "is from task 'mock', not 'cartpole'", 2),
-    ("evolve", ["resume={earlier}/other_version"], "has format version 99; this RevolveRL reads version 1", 2),
+    # (recipe, arguments, the message); {earlier} is the folder of the fixture. Rewards and files:
+    ("train", ["env=mock", "reward='expr:add(x_velocity, nope)'"], "token 'nope' at position 16"),
+    ("train", ["env=mock", "reward='expr:foo(x_velocity)'"], "unknown name; accepted: primitives ['add'"),
+    ("train", ["env=mock", "reward='expr:add(x_velocity'"], "expected ',': token 'end of input'"),
+    ("train", ["env=mock", "reward='expr:add(is_right, 1.0)'"], "feature is_right is bool but a float is needed"),
+    ("train", ["env=mock", "reward=bogus"], "unknown reward spec 'bogus'; accepted: original, no_penalty"),
+    ("train", ["env=cartpole", "reward=no_penalty"], "not defined for env 'cartpole'"),
+    ("train", ["env=mock", "reward=file:/no/such.json"], "does not exist"),
+    ("train", ["env=mock", "reward=file:{earlier}/corrupt.json"], "corrupt.json' is not valid JSON"),
+    ("train", ["env=mock", "reward=file:{earlier}/not_a_reward.json"], "is not a RevolveRL reward program"),
+    # values each group's dataclass refuses
+    ("train", ["env=mock", "algo.frames=-1"], "algo.frames=-1 is invalid"),
+    ("train", ["env=mock", "algo.lr=0"], "algo.lr=0.0 is invalid"),
+    ("evolve", ["gp.pop=0"], "gp.pop=0 is invalid"),
+    ("evolve", ["fitness.seeds=0"], "fitness.seeds=0 is invalid"),
+    ("evolve", ["algo.frames=-5"], "algo.frames=-5 is invalid"),
+    ("evolve", ["fitness.mode=both"], "fitness.mode='both'"),
+    ("evolve", ["gp.fidelity.kind=bogus"], "gp.fidelity.kind='bogus'; accepted: ['full', 'halving']"),
+    (
+        "evolve",
+        ["gp.fidelity.kind=halving", "gp.fidelity.eta=1"],
+        "gp.fidelity.eta=1 is invalid: must be an integer >= 2",
+    ),
+    ("evolve", ["gp.fidelity=halving"], "gp.fidelity='halving' is invalid: a group of ['kind', 'eta', 'rungs']"),
+    ("evolve", ["evaluator.batch=0"], "evaluator.batch=0 is invalid: must be an integer >= 1"),
+    ("evolve", ["evaluator.timeout=-1"], "evaluator.timeout=-1.0 is invalid"),
+    ("evolve", ["logger.mode=loud"], "logger.mode='loud'; accepted: ['offline', 'online', 'disabled']"),
+    ("compare", ["env=mock", "seeds=0"], "seeds=0 is invalid: must be an integer >= 1"),
+    # a wrong type, one row per group: the schema names the key and the type it accepts
+    ("evolve", ["gp.pop=abc"], "gp.pop='abc' is invalid: must be an integer"),
+    ("evolve", ["gp.shape.max_height=tall"], "gp.shape.max_height='tall' is invalid: must be an integer"),
+    ("evolve", ["algo.frames=many"], "algo.frames='many' is invalid: must be an integer"),
+    ("train", ["env=mock", "algo.frames=many"], "algo.frames='many' is invalid: must be an integer"),
+    ("evolve", ["fitness.worst=low"], "fitness.worst='low' is invalid: must be a number"),
+    ("evolve", ["evaluator.retries=twice"], "evaluator.retries='twice' is invalid: must be an integer"),
+    ("evolve", ["logger.project=[a,b]"], "logger.project"),
+    ("evolve", ["env.quick_frames=lots"], "env.quick_frames='lots' is invalid: must be an integer"),
+    ("evolve", ["seed=first"], "seed='first' is invalid: must be an integer"),
+    ("compare", ["env=mock", "threshold=high"], "threshold='high' is invalid: must be a number"),
+    # an unknown key, one row per group (added with +: Hydra refuses a plain override of a key it does not know)
+    ("evolve", ["+gp.popsize=8"], "unknown key gp.popsize; accepted: ['cxpb', 'elitism', 'fidelity', 'generations'"),
+    ("evolve", ["+gp.shape.depth=3"], "unknown key gp.shape.depth; accepted: ['const_range', 'max_height'"),
+    ("evolve", ["+algo.lr_decay=1"], "unknown key algo.lr_decay; accepted: ['activation', 'anneal_lr'"),
+    ("evolve", ["+fitness.runs=3"], "unknown key fitness.runs; accepted: ['mode', 'seeds', 'worst']"),
+    ("evolve", ["+evaluator.cpus=3"], "unknown key evaluator.cpus; accepted: ['address', 'backend', 'batch'"),
+    ("evolve", ["+logger.entity=me"], "unknown key logger.entity; accepted: ['group', 'mode', 'project', 'tags']"),
+    ("evolve", ["+env.render=1"], "unknown key env.render; accepted: ['name', 'options', 'quick_frames']"),
+    (
+        "train",
+        ["env=taxi", "algo=dqn", "+algo.bogus=1"],
+        "unknown key algo.bogus; accepted: ['activation', 'batch_size'",
+    ),
+    # a device this machine does not have
+    pytest.param(
+        "train",
+        ["env=taxi", "algo.device=cuda"],
+        "algo.device='cuda' is not a device of this machine; accepted: ['cpu'",
+        marks=NO_CUDA,
+    ),  # fmt: skip
+    # run directories
+    ("evolve", ["resume=/no/such/run"], "is not a run directory"),
+    ("evolve", ["resume={earlier}/run", "env=cartpole"], "is from task 'mock', not 'cartpole'"),
+    ("evolve", ["resume={earlier}/other_version"], "has format version 99; this RevolveRL reads version 1"),
 ]
 
 
-@pytest.mark.parametrize("recipe, args, message, code", CASES, ids=[" ".join(c[1]) for c in CASES])
-def test_bad_input_one_clear_message_nothing_lost(earlier, tmp_path, recipe, args, message, code):
+def _id(case) -> str:
+    values = case.values if hasattr(case, "values") else case
+    return f"{values[0]} " + " ".join(values[1])
+
+
+@pytest.mark.parametrize("recipe, args, message", CASES, ids=[_id(c) for c in CASES])
+def test_bad_input_one_clear_message_nothing_lost(earlier, tmp_path, capsys, recipe, args, message):
     before = _snapshot(earlier)
     args = [a.replace("{earlier}", str(earlier)) for a in args]
     if recipe == "evolve":
         args = [*TINY_EVOLVE, *args]
-    proc = _run(recipe, tmp_path / "out", *args)
-    assert proc.returncode == code, proc.stderr[-2000:]
-    assert message in proc.stderr, proc.stderr[-2000:]
-    if code == 2:  # our own errors: one line, no traceback
-        assert "Traceback" not in proc.stderr and proc.stderr.count("error: ") == 1
-    assert _snapshot(earlier) == before  # earlier outputs intact
     out = tmp_path / "out"
+    with pytest.raises(SystemExit) as stop:
+        _in_process(recipe, out, args)
+    err = capsys.readouterr().err
+    assert stop.value.code == 2, err
+    assert message in err, err
+    assert err.count("error: ") == 1 and len(err.strip().splitlines()) == 1, err  # one line, no traceback
+    assert _snapshot(earlier) == before  # earlier outputs intact
     assert not (out / "metrics.json").exists() and not (out / "evaluations.jsonl").exists()
+
+
+HYDRA_CASES = [
+    # refused by Hydra while composing, before any of our code: its own message, exit code 1
+    ("train", ["env=bogus"], "Could not find 'env/bogus'"),
+    ("train", ["env=mock", "algo.bogus=1"], "Could not override 'algo.bogus'"),
+    ("evolve", [*TINY_EVOLVE, "evaluator=bogus"], "Could not find 'evaluator/bogus'"),
+]
+
+
+@pytest.mark.parametrize("recipe, args, message", HYDRA_CASES, ids=[" ".join(c[1][-1:]) for c in HYDRA_CASES])
+def test_bad_input_hydra_refuses(tmp_path, recipe, args, message):
+    proc = _run(recipe, tmp_path / "out", *args)
+    assert proc.returncode == 1, proc.stderr[-2000:]
+    assert message in proc.stderr, proc.stderr[-2000:]
+
+
+def test_a_bad_type_through_the_recipe_is_one_line(tmp_path):
+    """The one subprocess of our own errors: the recipe's exit code and stderr as a user meets them."""
+    proc = _run("evolve", tmp_path / "out", *TINY_EVOLVE, "gp.pop=abc")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr[-2000:]
+    assert proc.stderr.strip().splitlines()[-1] == "error: gp.pop='abc' is invalid: must be an integer"

@@ -317,10 +317,10 @@ def test_successive_halving_promotes_the_best_and_resumes_them(tmp_path):
     assert full.fidelity == 1.0 and full.frames == 2048 and full.error is None and full.checkpoints is None
     assert sorted(r.frames for r in results) == [512, 512, 1024, 2048]  # compute: 5/16 of full evaluation
     # resumed, not restarted: F_train counts the episodes of every rung (envs restart: episodes cut at a rung are lost)
-    episodes = [r.seeds[0]["train_episodes"] for r in lines if r.key == full.key]
+    episodes = [r.seeds[0].train_episodes for r in lines if r.key == full.key]
     plain = evaluate_expression(EvalSpec(task="mock", task_options={}, algo=algo, seeds=[0]), full.expression)
-    assert episodes[0] < episodes[1] < episodes[2] <= plain.seeds[0]["train_episodes"]
-    assert episodes[2] >= plain.seeds[0]["train_episodes"] - 2 * 4  # at most one cut episode per env and rung
+    assert episodes[0] < episodes[1] < episodes[2] <= plain.seeds[0].train_episodes
+    assert episodes[2] >= plain.seeds[0].train_episodes - 2 * 4  # at most one cut episode per env and rung
 
 
 def test_batched_evaluation_scores_groups_with_the_population_trainer(tmp_path):
@@ -339,9 +339,9 @@ def test_batched_evaluation_scores_groups_with_the_population_trainer(tmp_path):
     assert all(r.error is None and len(r.seeds) == 2 and r.frames == 2 * 2048 for r in results), results
     assert len(read_journal(journal)) == 5
     for r in results:  # each learner scored as a single run: F_total = F_train + F_post, fitness their mean
-        assert all(s["post_episodes"] == 2 and s["F_total"] == pytest.approx(s["F_train"] + s["F_post"])
+        assert all(s.post_episodes == 2 and s.F_total == pytest.approx(s.F_train + s.F_post)
                    for s in r.seeds)  # fmt: skip
-        assert r.fitness == pytest.approx(sum(s["F_total"] for s in r.seeds) / 2)
+        assert r.fitness == pytest.approx(sum(s.F_total for s in r.seeds) / 2)
     with pytest.raises(ValueError, match=r"evaluator\.batch=0 is invalid"):
         Evaluator(spec, "serial", batch=0)
 
@@ -383,7 +383,7 @@ def test_halving_with_population_jobs_resumes_survivors_across_jobs(tmp_path):
     assert all(r.checkpoints is None for r in results)  # freed once the generation is scored
     for top in lines[4:6]:  # resumed, not restarted: the full-budget record extends the half-budget one
         half = next(r for r in lines[:4] if r.key == top.key)
-        assert top.seeds[0]["train_episodes"] > half.seeds[0]["train_episodes"]
+        assert top.seeds[0].train_episodes > half.seeds[0].train_episodes
     for r in results:
         above = [x.fitness for x in results if x.fidelity > r.fidelity]
         assert not above or r.fitness <= min(above)
