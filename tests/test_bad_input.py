@@ -125,7 +125,7 @@ CASES = [
         ["env=taxi", "algo.device=cuda"],
         "algo.device='cuda' is not a device of this machine; accepted: ['cpu'",
         marks=NO_CUDA,
-    ),  # fmt: skip
+    ),
     # run directories
     ("evolve", ["resume=/no/such/run"], "is not a run directory"),
     ("evolve", ["resume={earlier}/run", "env=cartpole"], "is from task 'mock', not 'cartpole'"),
