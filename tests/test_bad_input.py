@@ -15,27 +15,17 @@ from pathlib import Path
 
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
+from _recipes import ROOT, compose_config, run_cleanly
 
 import revolverl
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "recipes"))
-from _common import run_cleanly  # noqa: E402  (the recipes' helpers: their folder is not a package)
-
 TINY_EVOLVE = ["env=mock", "gp.pop=4", "gp.generations=1", "algo.frames=512", "algo.frames_per_batch=512",
                "fitness.seeds=1", "evaluator=serial", "logger.mode=disabled"]  # fmt: skip
-CONFIGS = {"evolve": "config", "train": "train", "compare": "compare"}
 API = {"evolve": revolverl.evolve, "train": revolverl.train, "compare": revolverl.compare}
 
 
-def _compose(recipe: str, args: list[str]):
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
-        return compose(CONFIGS[recipe], overrides=args)
-
-
 def _in_process(recipe: str, out: Path, args: list[str]) -> None:
-    run_cleanly(lambda: API[recipe](_compose(recipe, args), out=out, progress=False))
+    run_cleanly(lambda: API[recipe](compose_config(recipe, args), out=out, progress=False))
 
 
 def _run(recipe: str, out: Path, *args: str) -> subprocess.CompletedProcess:
@@ -53,7 +43,7 @@ def earlier(tmp_path_factory):
     """A finished evolve run, variants of its checkpoint, and reward files: the outputs bad input must not touch."""
     base = tmp_path_factory.mktemp("earlier")
     run = base / "run"
-    revolverl.evolve(_compose("evolve", TINY_EVOLVE), out=run, progress=False)
+    revolverl.evolve(compose_config("evolve", TINY_EVOLVE), out=run, progress=False)
     other_version = base / "other_version"
     shutil.copytree(run, other_version)
     ck = json.loads((other_version / "checkpoint.json").read_text())

@@ -14,6 +14,7 @@ from omegaconf import OmegaConf
 from revolverl import baselines, tasks
 from revolverl.analysis import table2, table2_column
 from revolverl.envs import make_env
+from revolverl.evaluation import read_journal
 from revolverl.rl import PPOConfig, evaluate
 from revolverl.rl.networks import make_actor_critic
 
@@ -108,13 +109,13 @@ def test_compare_runs_every_method_in_one_run_and_writes_table2(tmp_path):
            *tiny, "logger.mode=disabled", f"hydra.run.dir={tmp_path}"]  # fmt: skip
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=900, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    runs = {r["reward"]: r for r in map(json.loads, (tmp_path / "runs.jsonl").read_text().splitlines())}
+    runs = {r.key: r.seeds[0] for r in read_journal(tmp_path / "runs.jsonl")}
     assert sorted(runs) == sorted(["original", "lisr", "eorp", "relara", "rosa", f"file:{reward}"])
     for name, run in runs.items():
-        assert run["error"] is None, (name, run["error"])
-        assert run["frames"] == 1024 and len(run["episodes"]["return"]) == 4
-    assert runs["lisr"]["search_frames"] == 2 * 1024  # two learners of the population, algo.frames each
-    assert runs["eorp"]["search_frames"] > 1024 and runs["original"]["search_frames"] == 1024
+        assert run.error is None, (name, run.error)
+        assert run.frames == 1024 and len(run.episodes["return"]) == 4
+    assert runs["lisr"].search_frames == 2 * 1024  # two learners of the population, algo.frames each
+    assert runs["eorp"].search_frames > 1024 and runs["original"].search_frames == 1024
     md = (tmp_path / "comparison.md").read_text()
     header = "| Environment | RevolveRL | PPO (orig. reward) | ReLara | ROSA | LISR | EORP |"
     assert header in md

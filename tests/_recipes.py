@@ -1,0 +1,20 @@
+"""The recipes' configs in this process: Hydra's compose API over ``conf/``, as each recipe composes it."""
+
+import sys
+from pathlib import Path
+
+from hydra import compose, initialize_config_dir
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "recipes"))
+from _common import run_cleanly  # noqa: E402  (stores the groups' defaults in Hydra's config store)
+
+CONFIGS = {"evolve": "config", "train": "train", "compare": "compare"}
+
+__all__ = ["CONFIGS", "ROOT", "compose_config", "run_cleanly"]
+
+
+def compose_config(recipe: str, args: list[str]):
+    """The config ``recipes/<recipe>.py`` would get for the command-line overrides ``args``."""
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        return compose(CONFIGS[recipe], overrides=list(args))
