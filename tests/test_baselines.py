@@ -9,8 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from _recipes import compose_config, run_cleanly
 from omegaconf import OmegaConf
 
+import revolverl
 from revolverl import baselines, tasks
 from revolverl.analysis import table2, table2_column
 from revolverl.envs import make_env
@@ -41,16 +43,16 @@ def test_table2_layout_orders_columns_as_the_paper_and_bolds_the_best():
 
 
 def test_registry_and_settings_errors():
-    assert baselines.BASELINES == ("lisr", "eorp", "relara", "rosa")
-    with pytest.raises(ValueError, match=r"unknown baseline 'bogus'; accepted: \['lisr', 'eorp', 'relara', 'rosa'\]"):
+    assert baselines.BASELINES.names() == ["eorp", "lisr", "relara", "rosa"]
+    with pytest.raises(ValueError, match=r"unknown baseline 'bogus'; accepted: \['eorp', 'lisr', 'relara', 'rosa'\]"):
         baselines.config("bogus")
     for name in baselines.BASELINES:
         cfg = baselines.config(name)  # the published defaults construct
-        with pytest.raises(ValueError, match=rf"unknown baselines\.{name} keys \['bogus'\]; accepted: \["):
+        with pytest.raises(ValueError, match=rf"unknown key baselines\.{name}\.bogus; accepted: \["):
             baselines.config(name, {"bogus": 1})
         assert type(cfg).__module__ == f"revolverl.baselines.{name}"
-    # conf/baselines/default.yaml lists every key with the module's default (Hydra overrides need the keys)
-    conf = OmegaConf.to_container(OmegaConf.load(ROOT / "conf/baselines/default.yaml"))
+    # the compare recipe's baselines group has every key with the module's default (Hydra overrides need the keys)
+    conf = OmegaConf.to_container(compose_config("compare", ["env=mock"]).baselines)
     assert sorted(conf) == sorted(baselines.BASELINES)
     for name in baselines.BASELINES:
         assert baselines.config(name, conf[name]) == baselines.config(name), name
@@ -133,12 +135,15 @@ def test_compare_runs_every_method_in_one_run_and_writes_table2(tmp_path):
     [
         (["rewards=[original,lisr]", "algo=dqn", "env=cartpole"], "the baselines ['lisr'] train with PPO"),
         (["rewards=[original,relara]", "baselines.relara.beta=-1"], "baselines.relara.beta=-1"),
-        (["rewards=[bogus]"], "or a baseline: ['lisr', 'eorp', 'relara', 'rosa']"),
+        (["rewards=[bogus]"], "or a baseline: ['eorp', 'lisr', 'relara', 'rosa']"),
+        (["rewards=[original,rosa]", "+baselines.rosa.bogus=1"], "unknown key baselines.rosa.bogus; accepted: ["),
+        (["rewards=[original,rosa]", "baselines.rosa.switch_cost=free"], "baselines.rosa.switch_cost='free' is"),
     ],
 )
-def test_compare_rejects_bad_baseline_settings_before_training(tmp_path, args, message):
-    cmd = [sys.executable, str(ROOT / "recipes/compare.py"), "env=mock", *args, "logger.mode=disabled",
-           f"hydra.run.dir={tmp_path}"]  # fmt: skip
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=ROOT)
-    assert proc.returncode == 2 and message in proc.stderr, proc.stderr[-2000:]
+def test_compare_rejects_bad_baseline_settings_before_training(tmp_path, capsys, args, message):
+    cfg = compose_config("compare", ["env=mock", *args, "logger.mode=disabled"])
+    with pytest.raises(SystemExit) as stop:
+        run_cleanly(lambda: revolverl.compare(cfg, out=tmp_path, progress=False))
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and message in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "runs.jsonl").exists()

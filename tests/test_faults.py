@@ -75,7 +75,7 @@ def test_backend_bad_settings():
         Backend("processes", retries=-1)
     with pytest.raises(ValueError, match=r"evaluator.timeout=0 is invalid"):
         Backend("processes", timeout=0)
-    with pytest.raises(ValueError, match=r"unknown evaluator 'slurm'; accepted: \['serial', 'processes', 'ray'\]"):
+    with pytest.raises(ValueError, match=r"unknown evaluator 'slurm'; accepted: \['processes', 'ray', 'serial'\]"):
         Backend("slurm")
 
 

@@ -106,8 +106,7 @@ class EvaluatorConfig:
     batch: int = 1
 
     def __post_init__(self):
-        if self.backend not in BACKENDS:
-            raise ValueError(f"unknown evaluator {self.backend!r}; accepted: {list(BACKENDS)}")
+        BACKENDS.get(self.backend)  # an unknown kind: one error listing the accepted ones
         if self.batch < 1:
             raise ValueError(f"evaluator.batch={self.batch!r} is invalid: must be an integer >= 1")
 
@@ -265,7 +264,8 @@ def group_defaults() -> dict[tuple[str, str], dict[str, Any]]:
 
     ``("algo", "ppo_schema")`` and ``("algo", "dqn_schema")`` (one per registered learner),
     ``("gp", "schema")``, ``("fitness", "schema")``, ``("evaluator", "schema")``,
-    ``("logger", "schema")``, and the top-level keys of each recipe, ``(None, "<recipe>_schema")``.
+    ``("logger", "schema")``, ``("baselines", "schema")``, and the top-level keys of each recipe,
+    ``(None, "<recipe>_schema")``.
     """
     from revolverl.rl import ALGOS
 
@@ -275,6 +275,9 @@ def group_defaults() -> dict[tuple[str, str], dict[str, Any]]:
     for group, schema in (("gp", GPGroup), ("fitness", FitnessConfig), ("evaluator", EvaluatorConfig),
                           ("logger", LoggerConfig)):  # fmt: skip
         out[(group, "schema")] = _plain(schema())
+    from revolverl import baselines
+
+    out[("baselines", "schema")] = baselines.defaults()
     groups = {"env", "algo", "gp", "fitness", "evaluator", "logger", "baselines"}
     for recipe, schema in (("evolve", EvolveConfig), ("compare", CompareConfig), ("train", TrainConfig)):
         top = _plain(schema())

@@ -1,9 +1,10 @@
 """The paper's baselines on the same PPO pipeline: LISR, EORP, ReLara and ROSA.
 
 Each module holds a ``Config`` dataclass (its method's settings, the published
-defaults where the papers state them) and ``train(task, algo, seed, cfg) ->
-BaselineResult``. ``recipes/compare.py`` runs them by name in ``rewards=[...]``
-with settings from ``baselines.<name>.*`` (``conf/baselines/default.yaml``).
+defaults where the papers state them: the schema of ``baselines.<name>``) and
+``train(task, algo, seed, cfg) -> BaselineResult``. ``revolverl.compare`` runs them by
+name in ``rewards=[...]``. :data:`BASELINES` is their registry (module names, imported
+when first used).
 """
 
 from __future__ import annotations
@@ -13,23 +14,40 @@ from collections.abc import Mapping
 from typing import Any
 
 from revolverl.baselines.base import BaselineResult, StepReward, make_config
-from revolverl.rl.ppo import PPOConfig
-from revolverl.tasks.base import Task
+from revolverl.rl import PPOConfig
+from revolverl.runtime.registry import Registry
+from revolverl.tasks import Task
 
-BASELINES = ("lisr", "eorp", "relara", "rosa")
+BASELINES: Registry[str] = Registry("baseline")  # name -> the module holding its Config and train
+for _name in ("lisr", "eorp", "relara", "rosa"):
+    BASELINES.register(_name, f"revolverl.baselines.{_name}")
 
-__all__ = ["BASELINES", "BaselineResult", "StepReward", "config", "make_config", "train"]
+__all__ = ["BASELINES", "BaselineResult", "StepReward", "config", "defaults", "make_config", "train"]
 
 
 def _module(name: str):
-    if name not in BASELINES:
-        raise ValueError(f"unknown baseline {name!r}; accepted: {list(BASELINES)}")
-    return importlib.import_module(f"revolverl.baselines.{name}")
+    return importlib.import_module(BASELINES.get(name))
 
 
 def config(name: str, options: Mapping[str, Any] | None = None) -> Any:
-    """The settings of baseline ``name`` from plain data (checked: unknown keys and bad values raise)."""
-    return make_config(_module(name).Config, name, options)
+    """The settings of baseline ``name`` from plain data (the one config check: unknown keys, types, values).
+
+    Raises:
+        ValueError: unknown baseline, key, type or value (named in the message).
+    """
+    from revolverl.runtime.config import structured
+
+    return structured(_module(name).Config, options, f"baselines.{name}")
+
+
+def defaults() -> dict[str, dict[str, Any]]:
+    """Every baseline's default settings as plain data (what ``conf/baselines/default.yaml`` extends)."""
+    import dataclasses
+
+    def plain(x: Any) -> Any:
+        return list(x) if isinstance(x, tuple) else x
+
+    return {n: {k: plain(v) for k, v in dataclasses.asdict(_module(n).Config()).items()} for n in BASELINES}
 
 
 def train(

@@ -28,11 +28,15 @@ from collections.abc import Mapping
 import torch
 from deap import gp
 
+from revolverl.gp.plan import CONST as _CONST
+from revolverl.gp.plan import DIV as _DIV
+from revolverl.gp.plan import DIV_BY_CONST as _DIV_BY_CONST
+from revolverl.gp.plan import FEATURE as _FEATURE
+from revolverl.gp.plan import OP as _OP
 from revolverl.gp.primitives import DIV_EPS, PRIMITIVES, REWARD_BOUND, Features
 from revolverl.gp.simplify import Expr, to_nested
 from revolverl.gp.vm import Assembly
 
-_FEATURE, _CONST, _OP, _DIV, _DIV_BY_CONST = range(5)
 _INPLACE = {"add": torch.Tensor.add_, "sub": torch.Tensor.sub_, "mul": torch.Tensor.mul_}
 BACKENDS = ("auto", "torch", "numba")
 _NP_DTYPES = {torch.float32: "float32", torch.float64: "float64"}

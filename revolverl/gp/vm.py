@@ -14,6 +14,10 @@ import threading
 import numba
 import numpy as np
 
+from revolverl.gp.plan import CONST as _CONST
+from revolverl.gp.plan import DIV as _DIV
+from revolverl.gp.plan import DIV_BY_CONST as _DIV_BY_CONST
+from revolverl.gp.plan import FEATURE as _FEATURE
 from revolverl.gp.primitives import DIV_EPS, REWARD_BOUND
 
 # opcodes: float bank F, bool bank B
@@ -120,8 +124,6 @@ class Assembly:
     """
 
     def __init__(self, plan: list[tuple], features: dict[str, type]):
-        from revolverl.gp.compile import _CONST, _DIV, _DIV_BY_CONST, _FEATURE
-
         free: dict[str, list[int]] = {"f": [], "b": []}
         count = {"f": 0, "b": 0}
         fixed: dict[tuple[str, object], int] = {}

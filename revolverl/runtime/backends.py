@@ -27,8 +27,8 @@ from multiprocessing.connection import wait
 from typing import Any
 
 from revolverl import WORKER_ENV
+from revolverl.runtime.registry import Registry
 
-BACKENDS = ("serial", "processes", "ray")
 _STARTED = "started"
 TIMEOUT_EXIT = 124  # exit code of a Ray worker that stopped itself at the timeout
 STARTUP_GRACE = 120.0  # seconds a fresh worker may take to import torch and pick its call up
@@ -142,8 +142,7 @@ class Backend:
         retries: int = 2,
         timeout: float | None = None,
     ):
-        if kind not in BACKENDS:
-            raise ValueError(f"unknown evaluator {kind!r}; accepted: {list(BACKENDS)}")
+        BACKENDS.get(kind)  # an unknown kind: one error listing the accepted ones
         if workers is not None and workers < 1:
             raise ValueError(f"evaluator.workers={workers!r} is invalid: must be >= 1 (or null: one per core)")
         if retries < 0:
@@ -157,13 +156,11 @@ class Backend:
 
     def map_unordered(self, fn: Callable[..., Any], calls: Sequence[tuple]) -> Iterator[tuple[int, Any]]:
         """``(i, fn(*calls[i]))`` for every call, in completion order; a :class:`JobFailed` for failed calls."""
-        if self.kind == "serial":
-            for i, args in enumerate(calls):
-                yield i, _call(fn, args)
-        elif self.kind == "ray":
-            yield from self._map_ray(fn, calls)
-        else:
-            yield from self._map_processes(fn, calls)
+        yield from BACKENDS.get(self.kind)(self, fn, calls)
+
+    def _map_serial(self, fn: Callable[..., Any], calls: Sequence[tuple]) -> Iterator[tuple[int, Any]]:
+        for i, args in enumerate(calls):
+            yield i, _call(fn, args)
 
     def _retry_or_fail(self, queue: deque, i: int, attempts: int, reason: str) -> JobFailed | None:
         if attempts <= self.retries:
@@ -263,3 +260,9 @@ class Backend:
             self._owns_ray = False
         while self._idle:
             self._idle.pop().stop()
+
+
+BACKENDS: Registry[Callable[..., Iterator[tuple[int, Any]]]] = Registry("evaluator")  # kind -> Backend's map
+BACKENDS.register("serial", Backend._map_serial)
+BACKENDS.register("processes", Backend._map_processes)
+BACKENDS.register("ray", Backend._map_ray)

@@ -18,6 +18,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from revolverl.runtime.registry import Registry
+
 METRIC_MODES = ("sum", "mean", "last")
 
 
@@ -218,19 +220,16 @@ class Task:
         return out
 
 
-_REGISTRY: dict[str, Callable[[], Task]] = {}
+TASKS: Registry[Callable[..., Task]] = Registry("env")  # task factories by name
 
 
 def register(name: str) -> Callable:
-    """Decorator registering a task factory under ``name``."""
+    """Decorator registering a task factory under ``name``.
 
-    def deco(factory: Callable[..., Task]) -> Callable[..., Task]:
-        if name in _REGISTRY:
-            raise ValueError(f"task {name!r} is registered twice")
-        _REGISTRY[name] = factory
-        return factory
-
-    return deco
+    Raises:
+        ValueError: ``name`` is taken.
+    """
+    return TASKS.register(name)
 
 
 def get(name: str, **options: Any) -> Task:
@@ -239,11 +238,9 @@ def get(name: str, **options: Any) -> Task:
     Raises:
         ValueError: unknown name (the message lists the accepted ones).
     """
-    if name not in _REGISTRY:
-        raise ValueError(f"unknown env {name!r}; accepted: {names()}")
-    return _REGISTRY[name](**options)
+    return TASKS.get(name)(**options)
 
 
 def names() -> list[str]:
     """Registered task names, sorted."""
-    return sorted(_REGISTRY)
+    return TASKS.names()
