@@ -8,15 +8,15 @@ and returns a typed result; the recipes are these calls under ``@hydra.main``.
 
 from __future__ import annotations
 
-import os as _os
-import sys as _sys
 from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-__version__ = "0.1.0"
+from revolverl.runtime.workers import die_with_parent as _die_with_parent
 
-WORKER_ENV = "REVOLVERL_WORKER_OF"  # set by revolverl.runtime.backends for the worker processes it spawns
+_die_with_parent()  # first: a worker of a dead parent stops before importing anything more
+
+__version__ = "0.1.0"
 
 if TYPE_CHECKING:
     from revolverl.api import CompareConfig, CompareResult, EvolveConfig, EvolveResult, TrainConfig, TrainOutcome
@@ -115,22 +115,3 @@ def compare(
     from revolverl.api import compare as _compare
 
     return _compare(config, out, progress)
-
-
-def _die_with_parent() -> None:
-    # A `processes` worker must not outlive the evolve process that spawned it. Spawned, it
-    # re-imports the main script (hydra, torch: seconds on a loaded machine) before its own
-    # watcher thread starts; so, on Linux, have the kernel kill it when its parent dies, from the
-    # first import of this package on. Only a worker's own start-up environment has the variable.
-    parent = _os.environ.pop(WORKER_ENV, None)  # popped: the worker's own children are not workers
-    if parent is None or not _sys.platform.startswith("linux"):
-        return
-    import ctypes
-    import signal
-
-    ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    if _os.getppid() != int(parent):  # the parent died before the call
-        _os._exit(1)
-
-
-_die_with_parent()

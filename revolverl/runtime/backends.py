@@ -26,8 +26,8 @@ from dataclasses import dataclass
 from multiprocessing.connection import wait
 from typing import Any
 
-from revolverl import WORKER_ENV
 from revolverl.runtime.registry import Registry
+from revolverl.runtime.workers import WORKER_ENV
 
 _STARTED = "started"
 TIMEOUT_EXIT = 124  # exit code of a Ray worker that stopped itself at the timeout
