@@ -1,0 +1,17 @@
+"""The ``Examples:`` of the public API run as written (tiny mock budgets)."""
+
+import doctest
+import importlib
+
+import pytest
+
+MODULES = ["revolverl", "revolverl.api.config", "revolverl.analysis.summary", "revolverl.evaluation.evaluator",
+           "revolverl.evaluation.scoring", "revolverl.evaluation.seeds", "revolverl.runtime.config",
+           "revolverl.runtime.devices", "revolverl.runtime.files", "revolverl.runtime.lock",
+           "revolverl.runtime.registry"]  # fmt: skip
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_examples(name):
+    result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0, result
