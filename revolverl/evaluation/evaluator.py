@@ -25,6 +25,7 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+from revolverl.evaluation.halving import Halving
 from revolverl.evaluation.jobs import evaluate_batch, evaluate_expression, evaluate_run
 from revolverl.evaluation.records import EvalResult, RunRecord, cache_key, read_journal
 from revolverl.evaluation.spec import EvalSpec
@@ -106,19 +107,7 @@ class Evaluator:
                 self.hits += 1
             else:
                 todo[k] = str(p)
-        alive = list(todo.items())
-        fractions = self.spec.fidelity.fractions
-        reached: dict[str, int] = {}
-        for rung, fraction in enumerate(fractions):
-            if rung > 0:  # successive halving: the best 1/eta of the last rung go on, resumed
-                ranked = sorted(alive, key=lambda item: -self.cache[item[0]].fitness)
-                ok = [item for item in ranked if self.cache[item[0]].checkpoints is not None]
-                alive = ok[: max(1, math.ceil(len(ok) / self.spec.fidelity.eta))]
-            for result in self._run(alive, fraction if len(fractions) > 1 else 1.0):
-                self._record(result)
-                reached[result.key] = rung
-        if len(fractions) > 1:
-            self._rank_below_survivors(reached, len(fractions))
+        Halving(self.spec.fidelity).run(list(todo.items()), self._run, self.cache, self._record)
         for k in todo:  # free the learners' states (only this call's programs have any)
             self.cache[k].checkpoints = None
         return [self.cache[k] for k in keys]
@@ -165,25 +154,6 @@ class Evaluator:
         self.cache[result.cache_key] = result
         if self.journal is not None:
             append_jsonl(self.journal, result.to_json(detail=self.spec.detail if detail is None else detail))
-
-    def _rank_below_survivors(self, reached: dict[str, int], rungs: int) -> None:
-        """A program dropped at a rung scores at most the lowest score of those that went on.
-
-        Scores at a low budget are not on the full budget's scale (Taxi's F_train is 0
-        before the first episode ends, for one), so a program stopped early could
-        otherwise outrank every fully trained one. Capped results are journaled again,
-        with the figure they measured as ``measured_fitness``.
-        """
-        floor = math.inf
-        for rung in reversed(range(rungs)):
-            here = [k for k, r in reached.items() if r == rung]
-            for k in here:
-                result = self.cache[k]
-                if result.fitness > floor:
-                    self._record(dataclasses.replace(result, fitness=floor, measured_fitness=result.fitness))
-            ok = [self.cache[k].fitness for k in here if self.cache[k].error is None]
-            if ok:  # a failed training (scored `worst`) sets no floor
-                floor = min(floor, *ok)
 
     def _resume(self, todo: list[tuple[str, str]]) -> dict[str, Any] | None:
         """The programs' checkpoints by key on successive halving's upper rungs (their last rung's); None on a first."""
