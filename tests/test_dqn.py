@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
+from _recipes import compose_config
 
 from revolverl import tasks
 from revolverl.rl import DQNConfig, PPOConfig, algo_config, algo_dict, evaluate
@@ -22,7 +22,7 @@ def test_algo_config_round_trip_and_errors():
     assert isinstance(algo_config({"frames": 10}), PPOConfig)  # no name: PPO (older journals)
     with pytest.raises(ValueError, match=r"unknown algo 'sac'; accepted: \['dqn', 'ppo'\]"):
         algo_config({"name": "sac"})
-    with pytest.raises(ValueError, match=r"unknown algo keys \['epochs'\] for algo=dqn"):
+    with pytest.raises(ValueError, match=r"unknown key algo.epochs; accepted: \[.activation., .batch_size."):
         algo_config({"name": "dqn", "epochs": 3})
     with pytest.raises(ValueError, match=r"algo.frames_per_batch=30 must be a multiple of num_envs=8"):
         DQNConfig(frames_per_batch=30)
@@ -46,10 +46,9 @@ def test_dqn_learns_cartpole():
 
 
 def test_algo_env_presets_follow_the_learner():
-    with initialize_config_dir(str(ROOT / "conf"), version_base=None):
-        ppo = compose("config", ["env=taxi"])
-        dqn = compose("config", ["env=taxi", "algo=dqn"])
-        user = compose("config", ["env=taxi", "algo.epochs=7"])
+    ppo = compose_config("evolve", ["env=taxi"])  # the recipes' composition (the groups' schemas stored)
+    dqn = compose_config("evolve", ["env=taxi", "algo=dqn"])
+    user = compose_config("evolve", ["env=taxi", "algo.epochs=7"])
     assert ppo.algo.epochs == 4 and ppo.algo.entropy_coeff == 0.01  # conf/algo_env/ppo_taxi.yaml
     assert "epochs" not in dqn.algo and isinstance(algo_config(dqn.algo), DQNConfig)
     assert user.algo.epochs == 7  # the command line beats the preset
