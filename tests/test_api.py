@@ -148,3 +148,24 @@ def test_train_and_compare_in_process(tmp_path):
     with pytest.raises(ValueError, match=r"^unknown key gp.popsize; accepted: \["):
         revolverl.evolve({"env": {"name": "mock"}, "gp": {"popsize": 3}}, out=tmp_path / "never")
     assert not (tmp_path / "never" / "evaluations.jsonl").exists()
+
+
+def test_journal_lines_round_trip_and_old_compare_lines_still_read(tmp_path):
+    from revolverl.evaluation import EvalResult, RunRecord
+    from revolverl.runtime import append_jsonl
+
+    run = RunRecord(
+        seed=3, reward="expr:x", F_train=1.0, F_post=2.0, train_fitness=[1.0, 2.0], episodes={"fitness": [2.0]}
+    )
+    result = EvalResult("k", "expr:x", 3.0, seeds=[run], gen=2, seed=3)
+    line = result.to_json(detail=True)
+    assert EvalResult(**json.loads(line)).to_json(detail=True) == line  # (NaN fields: compared as text)
+    short = EvalResult(**json.loads(result.to_json()))  # evolve's lines leave the per-episode details out
+    assert short.seeds[0].train_fitness == [] and short.seeds[0].F_post == 2.0 and short.gen == 2
+    old = {"reward": "original", "seed": 0, "F_train": 1.5, "F_post": 2.5, "curve": [[512, 1.5, 0.0, 0.0]],
+           "episodes": {"fitness": [2.5]}, "frames": 512, "search_frames": 512, "info": {}, "wall_time": 1.0,
+           "error": None}  # fmt: skip
+    append_jsonl(tmp_path / "runs.jsonl", old)  # a compare journal from before the one format
+    (back,) = read_journal(tmp_path / "runs.jsonl")
+    assert (back.key, back.seed, back.cache_key) == ("original", 0, "original@seed=0")
+    assert back.seeds[0].F_post == 2.5 and back.seeds[0].post_fitness == [2.5]
