@@ -10,14 +10,10 @@ defaults:
   - optional experiment: null
   - _self_
 
-# rewards: [original]   each: original | no_penalty | expr:<prefix expression> | file:<reward json> | lisr | eorp
-#                       | relara | rosa; the first is the reference
-# seeds: 3              training seeds per reward, 1000 seed + 500 + i: never an evolve's (paper: 10 to 50)
-# seed: 0
-# eval_episodes: 100    greedy episodes per trained policy (F_post, TAC, control costs; paper's Fig. 6: 100)
-# threshold: 0.9        learning speed: frames to reach this fraction of the way to the final fitness (ours)
-# permutations: 100000  permutation test (paper: 10^5)
-# resume: null          a compare run directory: trainings already in its runs.jsonl are kept
+# Top-level keys (CompareConfig): rewards (each original | no_penalty | expr:<prefix expression> |
+# file:<reward json> | lisr | eorp | relara | rosa; the first is the reference), seeds (per reward:
+# 1000 seed + 500 + i, never an evolve's training seeds), seed, eval_episodes (greedy episodes per
+# trained policy), threshold (learning speed), permutations, resume (a compare run to continue).
 
 hydra:
   run:

@@ -11,9 +11,8 @@ defaults:
   - _self_
   - optional experiment: null   # last: an experiment overrides the keys below too
 
-# seed: 0                  drives the GP and the training seeds 1000 seed + i
-# resume: null             a run directory to continue
-# compare_original: false  after the search, train the original reward on the same seeds, for reference
+# Top-level keys (EvolveConfig): seed (drives the GP and the training seeds 1000 seed + i), resume (a
+# run directory to continue), compare_original (after the search, the original reward on the same seeds).
 
 hydra:
   run:

@@ -7,8 +7,8 @@ defaults:
   - optional experiment: null
   - _self_
 
-# reward: original   original | no_penalty | expr:<prefix expression> | file:<reward json>
-# seed: 0
+# Top-level keys (TrainConfig): reward (original | no_penalty | expr:<prefix expression> |
+# file:<reward json>), seed.
 
 hydra:
   run:

@@ -49,8 +49,8 @@ def save_config(run_dir: Path, cfg: Any) -> None:
     atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(OmegaConf.create(plain(cfg))))
 
 
-def run_dir(out: str | Path | None, resume: str | None, marker: str, what: str) -> Path:
-    """The directory a run writes: ``resume`` when set (it must hold ``marker``), else ``out``.
+def run_dir(out: str | Path | None, resume: str | None, marker: str | tuple[str, ...], what: str) -> Path:
+    """The directory a run writes: ``resume`` when set (it must hold ``marker``, or one of them), else ``out``.
 
     Raises:
         ValueError: no directory given, or a ``resume`` that is not a run of this kind.

@@ -141,7 +141,7 @@ def evaluate_run(spec: EvalSpec, reward: str, seed: int) -> EvalResult:
     The job of a comparison and of the original reward's reference beside a search; its
     result's ``fitness`` is the run's F_total under ``spec.mode``, its ``seed`` the one seed.
     """
-    from revolverl import tasks
+    from revolverl import baselines, tasks
     from revolverl.envs import parse_reward
     from revolverl.evaluation.scoring import run_seed
     from revolverl.rl import algo_config
@@ -151,8 +151,6 @@ def evaluate_run(spec: EvalSpec, reward: str, seed: int) -> EvalResult:
     try:
         task = tasks.get(spec.task, **spec.task_options)
         cfg = algo_config(spec.algo)
-        from revolverl import baselines
-
         parsed = reward if reward in baselines.BASELINES else parse_reward(reward, task)
         res, _ = run_seed(task, parsed, cfg, seed, spec.mode, eval_episodes=spec.eval_episodes,
                           baselines=spec.baselines)  # fmt: skip
