@@ -21,7 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 from revolverl.evaluation import FITNESS_MODES, Fidelity
 from revolverl.evaluation.seeds import HALF
 from revolverl.gp.evolution import EvolutionConfig
-from revolverl.rl import AlgoConfig, algo_config
+from revolverl.rl import algo_config
 from revolverl.runtime.backends import BACKENDS
 from revolverl.runtime.config import structured
 from revolverl.runtime.tracking import MODES
@@ -242,11 +242,6 @@ def load(schema: type[C], data: Mapping[str, Any] | DictConfig | C | None = None
     cfg = structured(schema, data, "")
     cfg.algo = algo if not isinstance(algo, Mapping) else algo_config(algo)
     return cfg
-
-
-def algo_of(cfg: EvolveConfig | CompareConfig | TrainConfig) -> AlgoConfig:
-    """The learner's typed config of a loaded recipe config."""
-    return cfg.algo
 
 
 def _plain(obj: Any) -> Any:
