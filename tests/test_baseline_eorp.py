@@ -24,7 +24,7 @@ TINY = PPOConfig(frames=1024, frames_per_batch=256, num_envs=8, minibatch_size=1
 def test_defaults_are_valid_and_unknown_keys_are_named():
     cfg = config("eorp")
     assert (cfg.population, cfg.offspring, cfg.select, cfg.original) == (10, 10, "behaviour", True)
-    with pytest.raises(ValueError, match=r"unknown baselines.eorp keys \['pop'\]"):
+    with pytest.raises(ValueError, match=r"unknown key baselines\.eorp\.pop; accepted: \["):
         config("eorp", {"pop": 3})
 
 

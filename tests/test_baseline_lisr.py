@@ -37,7 +37,7 @@ TINY = PPOConfig(frames=1024, frames_per_batch=256, num_envs=4, minibatch_size=1
         ({"const_range": [1.0, -1.0]}, "const_range"),
         ({"const_range": "wide"}, "const_range"),
         ({"features": "actions"}, "features"),
-        ({"inherit_policy": "yes"}, "inherit_policy"),
+        ({"inherit_policy": "maybe"}, "inherit_policy"),  # ("yes" is true, as in YAML)
     ],
 )
 def test_bad_settings_name_the_key(options, key):
@@ -49,7 +49,7 @@ def test_settings_defaults_and_unknown_key():
     cfg = baselines.config("lisr", {"const_range": [-2, 2]})
     assert cfg.const_range == (-2.0, 2.0)
     assert (cfg.pop, cfg.elites, cfg.tournament, cfg.max_height, cfg.segment) == (5, 1, 3, 3, 0)
-    with pytest.raises(ValueError, match=r"unknown baselines\.lisr keys \['popsize'\]"):
+    with pytest.raises(ValueError, match=r"unknown key baselines\.lisr\.popsize; accepted: \["):
         baselines.config("lisr", {"popsize": 3})
 
 

@@ -40,7 +40,7 @@ def test_bad_settings_name_the_key(options, key):
 
 
 def test_unknown_key_and_oversized_minibatch_raise():
-    with pytest.raises(ValueError, match=r"unknown baselines\.relara keys"):
+    with pytest.raises(ValueError, match=r"unknown key baselines\.relara\."):
         baselines.config("relara", {"betta": 0.1})
     with pytest.raises(ValueError, match=r"baselines\.relara\.minibatch_size=4096.*frames_per_batch=512"):
         relara.Config(minibatch_size=4096).ppo(tiny())

@@ -33,7 +33,7 @@ def test_config_rejects_bad_values(key, value):
 def test_config_through_registry():
     cfg = baselines.config("rosa", {"switch_cost": 0.3, "epochs": 3})
     assert cfg.switch_cost == 0.3 and cfg.ppo(SMALL).epochs == 3 and cfg.ppo(SMALL).lr == SMALL.lr
-    with pytest.raises(ValueError, match=r"unknown baselines\.rosa keys"):
+    with pytest.raises(ValueError, match=r"unknown key baselines\.rosa\."):
         baselines.config("rosa", {"switching_cost": 1.0})
 
 

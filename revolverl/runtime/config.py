@@ -132,9 +132,9 @@ def structured(cls: type[C], data: Mapping[str, Any] | None, prefix: str) -> C:
         if not path:
             raise ValueError(f"{prefix or 'config'}: {err.msg.splitlines()[0]}") from None
         tp = _field_type(cls, path)
-        bad = err.msg.split("Value '", 1)[-1].split("' of type", 1)[0] if "Value '" in err.msg else None
         what = f"must be {_type_name(tp)}" if tp is not None else err.msg.splitlines()[0]
-        shown = f"={bad!r}" if bad is not None else ""
+        found, value = _value_at(data or {}, path)
+        shown = f"={value!r}" if found else ""
         raise ValueError(f"{_join(prefix, path)}{shown} is invalid: {what}") from None
     except OmegaConfBaseException as err:
         raise ValueError(f"{prefix or 'config'}: {str(err).splitlines()[0]}") from None
@@ -154,6 +154,17 @@ def _check_groups(cls: type, data: Mapping[str, Any], prefix: str) -> None:
             fields = _names(tp)
             raise ValueError(f"{where}={value!r} is invalid: a group of {fields} (e.g. {where}.{fields[0]}=...)")
         _check_groups(tp, value, where)
+
+
+def _value_at(data: Any, path: str) -> tuple[bool, Any]:
+    """The value at ``a.b[2]`` in plain data, if it is there."""
+    node = data
+    for part in [p for p in path.replace("[", ".[").split(".") if p]:
+        try:
+            node = node[int(part[1:-1])] if part.startswith("[") else node[part]
+        except (KeyError, IndexError, TypeError, ValueError):
+            return False, None
+    return True, node
 
 
 def _join(prefix: str, path: str) -> str:
