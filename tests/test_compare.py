@@ -123,11 +123,10 @@ def test_compare_killed_and_resumed_retrains_nothing_that_finished(tmp_path):
 
 def test_compare_seeds_are_disjoint_from_every_evolve_training_seed():
     """A program is never compared on a seed it was selected on: compare's default seeds avoid every search's."""
-    compared = set(comparison_seeds(0, 50))  # compare's defaults: seed=0, up to the paper's 50 seeds
-    for seed in range(0, 5):
-        for other in (0, 1, 2):
-            assert compared.isdisjoint(search_seeds(seed, 500)) or seed != other
-            assert set(comparison_seeds(other, 50)).isdisjoint(search_seeds(seed, 500))
+    for seed in range(5):  # any evolve seed, with as many training seeds as it may ask for
+        searched = set(search_seeds(seed, 500))
+        for other in range(5):  # any compare seed, with the paper's 50 seeds
+            assert searched.isdisjoint(comparison_seeds(other, 50)), (seed, other)
     evolve = compose_config("evolve", ["env=mock", "fitness.seeds=10"])
     compare = compose_config("compare", ["env=mock", "seeds=50"])
     assert set(search_seeds(evolve.seed, evolve.fitness.seeds)).isdisjoint(comparison_seeds(compare.seed, 50))
