@@ -36,9 +36,13 @@ from revolverl.gp.plan import OP as _OP
 from revolverl.gp.primitives import DIV_EPS, PRIMITIVES, REWARD_BOUND, Features
 from revolverl.gp.simplify import Expr, to_nested
 from revolverl.gp.vm import Assembly
+from revolverl.runtime.registry import Registry
 
 _INPLACE = {"add": torch.Tensor.add_, "sub": torch.Tensor.sub_, "mul": torch.Tensor.mul_}
-BACKENDS = ("auto", "torch", "numba")
+BACKENDS: Registry[str] = Registry("backend")  # how a compiled program runs: name -> where
+BACKENDS.register("auto", "the Numba register machine on CPU inputs, torch ops elsewhere")
+BACKENDS.register("torch", "torch ops, on any device")
+BACKENDS.register("numba", "the Numba register machine, CPU inputs only")
 _NP_DTYPES = {torch.float32: "float32", torch.float64: "float64"}
 
 
@@ -188,8 +192,7 @@ class CompiledProgram:
             fast = self._call_numba_fast(inputs, dtype)
             if fast is not None:
                 return fast
-        if backend not in BACKENDS:
-            raise ValueError(f"unknown backend {backend!r}; accepted: {list(BACKENDS)}")
+        BACKENDS.get(backend)  # an unknown name: one error listing the accepted ones
         if dtype not in _NP_DTYPES:
             raise ValueError(f"dtype {dtype} is not supported; accepted: torch.float32, torch.float64")
         values = {}
