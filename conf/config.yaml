@@ -1,5 +1,6 @@
 # recipes/evolve.py: the GP outer loop.
 defaults:
+  - evolve_schema   # seed, resume, compare_original: declared in revolverl.api.config.EvolveConfig
   - algo: ppo
   - env: taxi
   - optional algo_env: ${algo}_${env}   # the task's settings for this learner (conf/algo_env/)
@@ -10,9 +11,8 @@ defaults:
   - _self_
   - optional experiment: null   # last: an experiment overrides the keys below too
 
-seed: 0
-resume: null       # a run directory to continue
-compare_original: false  # after the search, train the original reward with the same settings, for reference
+# Top-level keys (EvolveConfig): seed (drives the GP and the training seeds 1000 seed + i), resume (a
+# run directory to continue), compare_original (after the search, the original reward on the same seeds).
 
 hydra:
   run:

@@ -9,11 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from revolverl.backends import Backend, JobFailed
-from revolverl.evaluate import EvalResult, EvalSpec, Evaluator, read_journal
+from revolverl.evaluation import EvalResult, EvalSpec, Evaluator, read_journal
 from revolverl.gp import RewardProgram
 from revolverl.gp.evolution import Evolution, EvolutionConfig, previous_checkpoint
-from revolverl.journal import append_jsonl, read_jsonl
+from revolverl.runtime import Backend, JobFailed, append_jsonl, read_jsonl
 
 F = {"x": float, "y": float}
 
@@ -76,7 +75,7 @@ def test_backend_bad_settings():
         Backend("processes", retries=-1)
     with pytest.raises(ValueError, match=r"evaluator.timeout=0 is invalid"):
         Backend("processes", timeout=0)
-    with pytest.raises(ValueError, match=r"unknown evaluator 'slurm'; accepted: \['serial', 'processes', 'ray'\]"):
+    with pytest.raises(ValueError, match=r"unknown evaluator 'slurm'; accepted: \['processes', 'ray', 'serial'\]"):
         Backend("slurm")
 
 

@@ -10,7 +10,7 @@ from revolverl import tasks
 from revolverl.analysis import permutation_test
 from revolverl.envs import TaskEnv, make_env
 from revolverl.envs.transforms import rewards
-from revolverl.fitness import score_seed
+from revolverl.evaluation import score_seed
 from revolverl.rl import PPOConfig, PPOLearner, evaluate, train
 from revolverl.rl.core import PPOCore
 from revolverl.rl.networks import ActorCritic, BatchedActorCritic, make_actor_critic

@@ -3,5 +3,5 @@
 env:
   name: blackjack
   options:
-    native: true         # batched torch simulator (revolverl.envs.native); false: gymnasium envs
+    native: true         # the native torch simulator (revolverl.envs.simulators.native); false: gymnasium envs
   quick_frames: 100000       # algo.frames under experiment=quick

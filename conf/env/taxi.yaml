@@ -3,5 +3,5 @@
 env:
   name: taxi
   options:
-    native: true         # batched torch simulator (revolverl.envs.native); false: gymnasium envs
+    native: true         # the native torch simulator (revolverl.envs.simulators.native); false: gymnasium envs
   quick_frames: 200000   # algo.frames under experiment=quick
