@@ -69,6 +69,8 @@ class TaskEnv(EnvBase):
         self._elapsed = torch.zeros(num_envs, dtype=torch.int64, device=self.device)
         self._stats = {k: zero.clone() for k in STATS}
         self._info: dict[str, torch.Tensor] = {}
+        self._has_penalty = task.has_penalty
+        self._live_stats = STATS if self._has_penalty else STATS[:2]  # a reward without penalties: stays 0
         self._make_specs()
         # a CPU env checks for finished episodes for free; elsewhere reset with a mask every step (no sync)
         self._sync_free = self.device.type == "cpu"
@@ -128,13 +130,12 @@ class TaskEnv(EnvBase):
             self._stats = {k: torch.zeros_like(v) for k, v in self._stats.items()}
         else:
             self._elapsed = self._elapsed.masked_fill(mask, 0)
-            self._stats = {k: v.masked_fill(mask, 0.0) for k, v in self._stats.items()}
+            for k in self._live_stats:
+                self._stats[k] = self._stats[k].masked_fill(mask, 0.0)
         n, dev = self.num_envs, self.device
         no = torch.zeros(n, dtype=torch.bool, device=dev)
         # the features of a reset read action 0
-        act = torch.zeros(n, dtype=torch.int64, device=dev) if self.task.discrete_actions else None
-        if act is None:
-            act = torch.zeros(self.action_spec.shape, device=dev)
+        act = torch.zeros(self.action_spec.shape, dtype=self.action_spec.dtype, device=dev)
         flags = {"done": no, "terminated": no, "truncated": no}
         return self._output(None, act, torch.zeros(n, device=dev), flags)
 
@@ -145,7 +146,9 @@ class TaskEnv(EnvBase):
         step = self.sim.step(action, self._elapsed)
         self._info = step.info
         # gymnasium's TimeLimit: truncated once the limit is reached, terminated or not
-        truncated = step.truncated | (self._elapsed >= self.limit)
+        truncated = self._elapsed >= self.limit
+        if step.truncated is not None:
+            truncated = truncated | step.truncated
         m = self.task.metric
         value = step.metric_term.to(torch.float64)
         if m.scale != 1.0:
@@ -154,7 +157,8 @@ class TaskEnv(EnvBase):
         st["episode_fitness"] = aggregate(m.mode, st["episode_fitness"], value, self._elapsed)
         reward = step.reward.to(self.device, torch.float32)
         st["episode_original_return"] = st["episode_original_return"] + reward.to(torch.float64)
-        st["episode_penalty"] = st["episode_penalty"] + step.penalty.to(self.device, torch.float64)
+        if self._has_penalty:  # the others' stays 0
+            st["episode_penalty"] = st["episode_penalty"] + step.penalty.to(self.device, torch.float64)
         flags = {"done": step.terminated | truncated, "terminated": step.terminated, "truncated": truncated}
         out = self._output(prev, action.to(self.device), step.penalty, flags)
         out.set("reward", reward.unsqueeze(-1))

@@ -23,7 +23,7 @@ class SimStep(NamedTuple):
     Attributes:
         reward: the env's own reward.
         terminated: episodes that ended in a terminal state.
-        truncated: episodes the simulator itself cut (the env adds its time limit).
+        truncated: episodes the simulator itself cut (None: none; the env adds its time limit).
         metric_term: per-step term of the end-goal metric M (float64).
         penalty: penalty costs inside the reward, what ``no_penalty`` adds back (float32).
         info: the task's info features after the step.
@@ -31,7 +31,7 @@ class SimStep(NamedTuple):
 
     reward: torch.Tensor
     terminated: torch.Tensor
-    truncated: torch.Tensor
+    truncated: torch.Tensor | None
     metric_term: torch.Tensor
     penalty: torch.Tensor
     info: dict[str, torch.Tensor]

@@ -42,9 +42,8 @@ class NativeSim(Simulator):
 
     def step(self, action: torch.Tensor, elapsed: torch.Tensor) -> SimStep:
         reward, terminated = self.transition(action.to(self.device, torch.int64).reshape(self.num_envs))
-        no = torch.zeros_like(terminated)
         penalty = torch.zeros(self.num_envs, device=self.device)
-        return SimStep(reward, terminated, no, self.metric_term(reward, terminated, elapsed), penalty, {})
+        return SimStep(reward, terminated, None, self.metric_term(reward, terminated, elapsed), penalty, {})
 
     def draw(self, mask: torch.Tensor | None) -> None:
         """Draw a fresh initial state for the envs where ``mask`` (bool ``[E]``) is set, all when ``None``."""
