@@ -18,8 +18,7 @@ from revolverl.rl.ppo import PPOConfig, train
 
 CPU = torch.device("cpu")
 NATIVE_TASKS = ("taxi", "blackjack", "cartpole")
-STEP_KEYS = ("observation", "reward", "reward_penalty", "done", "terminated", "truncated", "episode_fitness",
-             "episode_original_return", "episode_penalty")  # fmt: skip
+STEP_KEYS = ("observation", "reward", "done", "terminated", "truncated", "episode_fitness", "episode_original_return")
 
 
 def _assert_same(native: TensorDict, reference: TensorDict, keys=STEP_KEYS, where: str = "") -> None:

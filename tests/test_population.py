@@ -57,7 +57,7 @@ def test_lean_step_matches_torchrl_stepping_and_the_reward_transform():
         for key in ("observation", "done", "episode_fitness", "episode_original_return"):
             assert torch.equal(out.get(key), nxt.get(key)), key
         feats = {n: out["features"].get(n)[None] for n in spec.program.used_features}
-        reward = rewards([spec], out.get("reward").reshape(1, 6), out.get("reward_penalty").reshape(1, 6), feats)
+        reward = rewards([spec], out.get("reward").reshape(1, 6), None, feats)
         assert torch.equal(reward.reshape(6, 1), nxt.get("reward"))
         td = td_next
 

@@ -56,8 +56,11 @@ def test_task_env_specs_and_random_steps(name):
     td = env.rollout(250, break_when_any_done=False)  # 1,000 random transitions
     nxt = td["next"]
     assert nxt["reward"].dtype == torch.float32 and nxt["reward"].shape == (4, 250, 1)
-    for key in ("reward", "original_reward", "episode_fitness", "episode_original_return", "episode_penalty"):
+    stats = ("reward", "original_reward", "episode_fitness", "episode_original_return")
+    for key in (*stats, "episode_penalty", "reward_penalty") if task.has_penalty else stats:
         assert torch.isfinite(nxt[key]).all(), key
+    if not task.has_penalty:  # no zeros on every step where the reward has no penalty terms
+        assert "episode_penalty" not in nxt.keys() and "reward_penalty" not in nxt.keys()  # noqa: SIM118
     assert set(nxt["features"].keys()) == set(task.features)
     feats = {k: nxt["features", k] for k in program.used_features}
     torch.testing.assert_close(nxt["reward"].squeeze(-1), program(feats))

@@ -5,9 +5,11 @@ mask), the time limit, the feature plan and the episode statistics. The simulato
 (:data:`revolverl.envs.simulators.SIMULATORS`, named by ``task.simulator``) steps the envs:
 gymnasium envs one by one, batched MuJoCo physics, or a native Taxi, Blackjack or CartPole.
 Besides the policy ``observation`` the env writes the task's named reward ``features`` (of s, a,
-s'), the ``reward_penalty`` that ``no_penalty`` adds back, and each episode's running
-statistics: ``episode_fitness`` (the end-goal metric M), ``episode_original_return`` and
-``episode_penalty`` (final at ``done``).
+s') and each episode's running statistics: ``episode_fitness`` (the end-goal metric M) and
+``episode_original_return`` (final at ``done``). Where the task's reward has penalty terms
+(``task.has_penalty``) it also writes ``reward_penalty`` (what ``no_penalty`` adds back) and
+``episode_penalty``; elsewhere they would be zeros on every step, and each entry costs on every
+step (TorchRL copies and merges it).
 """
 
 from __future__ import annotations
@@ -67,10 +69,9 @@ class TaskEnv(EnvBase):
         self.limit = task.max_episode_steps
         zero = torch.zeros(num_envs, dtype=torch.float64, device=self.device)
         self._elapsed = torch.zeros(num_envs, dtype=torch.int64, device=self.device)
-        self._stats = {k: zero.clone() for k in STATS}
-        self._info: dict[str, torch.Tensor] = {}
         self._has_penalty = task.has_penalty
-        self._live_stats = STATS if self._has_penalty else STATS[:2]  # a reward without penalties: stays 0
+        self._stats = {k: zero.clone() for k in (STATS if self._has_penalty else STATS[:2])}
+        self._info: dict[str, torch.Tensor] = {}
         self._make_specs()
         # a CPU env checks for finished episodes for free; elsewhere reset with a mask every step (no sync)
         self._sync_free = self.device.type == "cpu"
@@ -86,14 +87,10 @@ class TaskEnv(EnvBase):
             n: Categorical(2, shape=e, dtype=torch.bool) if schema[n] is bool else Unbounded(e)
             for n in self.feature_names
         }
-        stats = {k: Unbounded((*e, 1), dtype=torch.float64) for k in STATS}
-        self.observation_spec = Composite(
-            observation=obs,
-            features=Composite(feats, shape=e),
-            reward_penalty=Unbounded((*e, 1), dtype=torch.float32),
-            **stats,
-            shape=e,
-        )
+        stats = {k: Unbounded((*e, 1), dtype=torch.float64) for k in self._stats}
+        if self._has_penalty:
+            stats["reward_penalty"] = Unbounded((*e, 1), dtype=torch.float32)
+        self.observation_spec = Composite(observation=obs, features=Composite(feats, shape=e), **stats, shape=e)
         self.reward_spec = Unbounded((*e, 1), dtype=torch.float32)
         flags = {k: Categorical(2, (*e, 1), dtype=torch.bool) for k in ("done", "terminated", "truncated")}
         self.done_spec = Composite(**flags, shape=e)
@@ -114,10 +111,11 @@ class TaskEnv(EnvBase):
         out = {
             "observation": self.sim.observation(),
             "features": TensorDict(feats, batch_size=e, device=dev),
-            "reward_penalty": penalty.to(dev, torch.float32).unsqueeze(-1),
             **{k: v.unsqueeze(-1) for k, v in self._stats.items()},
             **{k: v.to(dev).unsqueeze(-1) for k, v in flags.items()},
         }
+        if self._has_penalty:
+            out["reward_penalty"] = penalty.to(dev, torch.float32).unsqueeze(-1)
         return TensorDict(out, batch_size=e, device=dev)
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
@@ -130,8 +128,7 @@ class TaskEnv(EnvBase):
             self._stats = {k: torch.zeros_like(v) for k, v in self._stats.items()}
         else:
             self._elapsed = self._elapsed.masked_fill(mask, 0)
-            for k in self._live_stats:
-                self._stats[k] = self._stats[k].masked_fill(mask, 0.0)
+            self._stats = {k: v.masked_fill(mask, 0.0) for k, v in self._stats.items()}
         n, dev = self.num_envs, self.device
         no = torch.zeros(n, dtype=torch.bool, device=dev)
         # the features of a reset read action 0
@@ -157,7 +154,7 @@ class TaskEnv(EnvBase):
         st["episode_fitness"] = aggregate(m.mode, st["episode_fitness"], value, self._elapsed)
         reward = step.reward.to(self.device, torch.float32)
         st["episode_original_return"] = st["episode_original_return"] + reward.to(torch.float64)
-        if self._has_penalty:  # the others' stays 0
+        if self._has_penalty:
             st["episode_penalty"] = st["episode_penalty"] + step.penalty.to(self.device, torch.float64)
         flags = {"done": step.terminated | truncated, "terminated": step.terminated, "truncated": truncated}
         out = self._output(prev, action.to(self.device), step.penalty, flags)

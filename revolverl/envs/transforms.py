@@ -52,7 +52,7 @@ def check_reward(spec: RewardSpec, task: Task) -> None:
 
 
 def rewards(
-    specs: list[RewardSpec], original: torch.Tensor, penalty: torch.Tensor, features: Mapping[str, torch.Tensor]
+    specs: list[RewardSpec], original: torch.Tensor, penalty: torch.Tensor | None, features: Mapping[str, torch.Tensor]
 ) -> torch.Tensor:
     """The trained-on rewards ``[K, ...]`` of K specs, spec ``k`` on row ``k`` of ``[K, ...]`` tensors.
 
@@ -60,7 +60,7 @@ def rewards(
 
     Args:
         specs: the K rewards.
-        original, penalty: the env's reward and its penalty terms, float32 ``[K, ...]``.
+        original, penalty: the env's reward and its penalty terms (None where it has none), float32 ``[K, ...]``.
         features: the reward features ``[K, ...]`` (those the programs read).
     """
     out = []
@@ -129,7 +129,8 @@ class EvolvedReward(Transform):
             feats = next_tensordict.get("features")
             names = {n for s in self.specs if s.program is not None for n in s.program.used_features}
             per_slice = {n: feats.get(n).reshape(k, -1) for n in names}
-            penalty = next_tensordict.get("reward_penalty").reshape(k, -1)
+            penalty = next_tensordict.get("reward_penalty", None)  # where the reward has penalty terms
+            penalty = None if penalty is None else penalty.reshape(k, -1)
             r = rewards(self.specs, original.reshape(k, -1), penalty, per_slice)
             next_tensordict.set("reward", r.reshape(shape))
         prev = tensordict.get("episode_return", None)

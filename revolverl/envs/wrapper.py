@@ -65,7 +65,7 @@ class EvolvedRewardWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         out = te._step(TensorDict({"action": act}, batch_size=[1]))
         obs, reward, terminated, truncated, info = te.sim.last[0]
         feats = {n: out.get(("features", n)).reshape(1, 1) for n in self.program.used_features}
-        new = rewards([self.spec_], out.get("reward").reshape(1, 1), out.get("reward_penalty").reshape(1, 1), feats)
+        new = rewards([self.spec_], out.get("reward").reshape(1, 1), None, feats)  # a program: no penalty read
         info = dict(info)
         info["original_reward"] = float(reward)
         if terminated or truncated:

@@ -63,7 +63,8 @@ def evaluate(
                 learned[nxt.get("done").squeeze(-1)] = 0.0
             for key, name in (("episode_fitness", "fitness"), ("episode_original_return", "original_return"),
                               ("episode_return", "return"), ("episode_penalty", "penalty")):  # fmt: skip
-                out[name] += nxt.get(key).squeeze(-1)[done].tolist()
+                value = nxt.get(key, None)  # no episode_penalty where the reward has no penalty terms: 0
+                out[name] += [0.0] * int(done.sum()) if value is None else value.squeeze(-1)[done].tolist()
             counts += nxt.get("done").squeeze(-1).long()
             td = td_next
     env.close()

@@ -163,7 +163,7 @@ def _train(
     for it in range(start, stop):
         batch, obs = _rollout(env, net, obs, k, steps, used)
         # each learner's reward, from its own program on its own slice (one call per learner per batch)
-        reward = rewards(specs, batch["reward"], batch["penalty"], batch["features"])  # [K, E, T]
+        reward = rewards(specs, batch["reward"], batch.get("penalty"), batch["features"])  # [K, E, T]
         done = batch["done"]
         ret, running = episode_returns(reward, done, running)
         record_population(results, done, batch["fitness"], batch["original_return"], ret)
@@ -200,8 +200,10 @@ def _rollout(
     """``steps`` lean steps of all sub-envs; the batch as ``[K, E, T, ...]`` tensors, and the next observations."""
     n = env.num_envs
     e = n // k
-    keys = {"reward": "reward", "penalty": "reward_penalty", "done": "done", "terminated": "terminated",
-            "fitness": "episode_fitness", "original_return": "episode_original_return"}  # fmt: skip
+    keys = {"reward": "reward", "done": "done", "terminated": "terminated", "fitness": "episode_fitness",
+            "original_return": "episode_original_return"}  # fmt: skip
+    if env.task.has_penalty:
+        keys["penalty"] = "reward_penalty"
     rec: dict[str, list[torch.Tensor]] = {m: [] for m in ("obs", "action", "log_prob", "next_obs", *keys)}
     feats: dict[str, list[torch.Tensor]] = {f: [] for f in features}
     for _ in range(steps):
