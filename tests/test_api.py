@@ -98,7 +98,9 @@ def finished(tmp_path):
 
 
 def test_two_resumes_of_one_run_directory_the_second_stops(tmp_path, finished, capsys):
-    more = [*TINY, "gp.generations=3", "compare_original=false"]
+    # long enough (3 more generations of 4 programs x 4096 frames) that the first still runs when the
+    # second tries: with 1024 frames it could finish first on a fast machine, and the second then ran
+    more = [*TINY, "gp.generations=4", "algo.frames=4096", "compare_original=false"]
     alone, contended = tmp_path / "alone", tmp_path / "contended"
     shutil.copytree(finished, alone)
     shutil.copytree(finished, contended)
