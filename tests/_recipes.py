@@ -11,10 +11,19 @@ from _common import run_cleanly  # noqa: E402  (stores the groups' defaults in H
 
 CONFIGS = {"evolve": "config", "train": "train", "compare": "compare"}
 
-__all__ = ["CONFIGS", "ROOT", "compose_config", "run_cleanly"]
+__all__ = ["CONFIGS", "ROOT", "compose_config", "run_cleanly", "without_times"]
 
 
 def compose_config(recipe: str, args: list[str]):
     """The config ``recipes/<recipe>.py`` would get for the command-line overrides ``args``."""
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
         return compose(CONFIGS[recipe], overrides=list(args))
+
+
+def without_times(record):
+    """A journal record (nested dicts and lists) without its ``wall_time`` entries, for comparisons."""
+    if isinstance(record, dict):
+        return {k: without_times(v) for k, v in record.items() if k != "wall_time"}
+    if isinstance(record, list):
+        return [without_times(v) for v in record]
+    return record

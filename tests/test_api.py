@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
-from _recipes import ROOT, compose_config, run_cleanly
+from _recipes import ROOT, compose_config, run_cleanly, without_times
 
 import revolverl
 from revolverl.evaluation import read_journal
@@ -23,16 +23,8 @@ TINY = ["env=mock", "experiment=quick", "evaluator=serial", "gp.pop=4", "gp.gene
         "algo.frames_per_batch=512", "logger.mode=disabled"]  # fmt: skip
 
 
-def _without_times(record):
-    if isinstance(record, dict):
-        return {k: _without_times(v) for k, v in record.items() if k != "wall_time"}
-    if isinstance(record, list):
-        return [_without_times(v) for v in record]
-    return record
-
-
 def _journal(run: Path) -> list[dict]:
-    return [_without_times(json.loads(line)) for line in (run / "evaluations.jsonl").read_text().splitlines()]
+    return [without_times(json.loads(line)) for line in (run / "evaluations.jsonl").read_text().splitlines()]
 
 
 def _recipe(*args: str, wait: bool = True):

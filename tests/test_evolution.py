@@ -12,6 +12,7 @@ from typing import ClassVar
 
 import pytest
 import torch
+from _recipes import without_times
 
 from revolverl import tasks
 from revolverl.evaluation import EvalResult, EvalSpec, Evaluator, evaluate_expression, read_journal
@@ -268,20 +269,12 @@ def test_pool_workers_exit_when_the_evolve_process_is_killed(tmp_path):
     assert not alive, [c.pid for c in alive]
 
 
-def _without_times(record):
-    if isinstance(record, dict):
-        return {k: _without_times(v) for k, v in record.items() if k != "wall_time"}
-    if isinstance(record, list):
-        return [_without_times(v) for v in record]
-    return record
-
-
 def test_same_config_and_seed_give_an_identical_journal(tmp_path):
     runs = [tmp_path / "a", tmp_path / "b", tmp_path / "c"]
     for run, seed in zip(runs, (4, 4, 5), strict=True):
         proc = _evolve(run, "gp.generations=2", f"seed={seed}")
         assert proc.returncode == 0, proc.stderr[-2000:]
-    a, b, c = ([_without_times(json.loads(x)) for x in (r / "evaluations.jsonl").read_text().splitlines()]
+    a, b, c = ([without_times(json.loads(x)) for x in (r / "evaluations.jsonl").read_text().splitlines()]
                for r in runs)  # fmt: skip
     assert a == b  # every program, key, per-seed figure and frame count, in the same order
     assert a != c  # and the seed matters
