@@ -8,7 +8,9 @@ import pytest
 MODULES = ["revolverl", "revolverl.api.config", "revolverl.analysis.summary", "revolverl.evaluation.evaluator",
            "revolverl.evaluation.scoring", "revolverl.evaluation.seeds", "revolverl.runtime.config",
            "revolverl.runtime.devices", "revolverl.runtime.files", "revolverl.runtime.lock",
-           "revolverl.runtime.registry"]  # fmt: skip
+           "revolverl.runtime.registry", "revolverl.rl.core", "revolverl.rl.record", "revolverl.rl.norm",
+           "revolverl.rl.networks", "revolverl.envs.features", "revolverl.envs.task_env", "revolverl.envs.transforms",
+           "revolverl.envs.wrapper"]  # fmt: skip
 
 
 @pytest.mark.parametrize("name", MODULES)
