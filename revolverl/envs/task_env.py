@@ -62,7 +62,6 @@ class TaskEnv(EnvBase):
         if num_envs < 1:
             raise ValueError(f"num_envs={num_envs}: need at least 1")
         self.plan = FeaturePlan(task, features)
-        self.feature_names = self.plan.names
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         self.task, self.num_envs = task, num_envs
         self.sim = sim if sim is not None else make_simulator(task, num_envs, seed, self.device)
@@ -84,8 +83,7 @@ class TaskEnv(EnvBase):
             obs = Unbounded((*e, task.obs_dim), dtype=torch.float32)
         schema = task.features
         feats = {
-            n: Categorical(2, shape=e, dtype=torch.bool) if schema[n] is bool else Unbounded(e)
-            for n in self.feature_names
+            n: Categorical(2, shape=e, dtype=torch.bool) if schema[n] is bool else Unbounded(e) for n in self.plan.names
         }
         stats = {k: Unbounded((*e, 1), dtype=torch.float64) for k in self._stats}
         if self._has_penalty:

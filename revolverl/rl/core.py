@@ -123,12 +123,21 @@ class PPOCore:
         terminated: torch.Tensor,
     ) -> tuple[torch.Tensor, torch.Tensor]:  # fmt: skip
         """:func:`advantages` of ``[K, E, T]`` rollouts with the values of the current networks."""
-        k, e, t = reward.shape
-        net = self.net
+        k, n = reward.shape[0], reward[0].numel()
         with torch.no_grad():
-            value = net.values(net.norm(obs.reshape(k, e * t, *obs.shape[3:]))).reshape(k, e, t)
-            next_value = net.values(net.norm(next_obs.reshape(k, e * t, *obs.shape[3:]))).reshape(k, e, t)
-            return advantages(self.cfg.gamma, self.cfg.lmbda, value, next_value, reward, done, terminated)
+            z = self.net.norm(obs.reshape(k, n, *obs.shape[3:]))
+        return self._advantages(z, next_obs, reward, done, terminated)
+
+    @torch.no_grad()
+    def _advantages(
+        self, z: torch.Tensor | OneHot, next_obs: torch.Tensor, reward: torch.Tensor, done: torch.Tensor,
+        terminated: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor]:  # fmt: skip
+        # as advantages(), from the observations already normalised (``[K, E * T, ...]``)
+        net, (k, e, t) = self.net, reward.shape
+        value = net.values(z).reshape(k, e, t)
+        next_value = net.values(net.norm(next_obs.reshape(k, e * t, *next_obs.shape[3:]))).reshape(k, e, t)
+        return advantages(self.cfg.gamma, self.cfg.lmbda, value, next_value, reward, done, terminated)
 
     def update(
         self, obs: torch.Tensor, action: torch.Tensor, logp: torch.Tensor, adv: torch.Tensor, target: torch.Tensor
@@ -140,6 +149,13 @@ class PPOCore:
         """
         with torch.no_grad():
             z = self.net.norm(obs)
+        self._update(z, action, logp, adv, target)
+
+    def _update(
+        self, z: torch.Tensor | OneHot, action: torch.Tensor, logp: torch.Tensor, adv: torch.Tensor,
+        target: torch.Tensor,
+    ) -> None:  # fmt: skip
+        # as update(), from the observations already normalised
         cfg, (k, n) = self.cfg, logp.shape
         m = min(cfg.minibatch_size, n)
         flat = [z] if isinstance(z, torch.Tensor) else [z.index] + ([] if z.gain is None else [z.gain])
@@ -164,11 +180,13 @@ class PPOCore:
         statistics (after the update: one iteration sees one normalisation).
         """
         self.set_lr(progress)
-        adv, target = self.advantages(obs, next_obs, reward, done, terminated)
         k, n = reward.shape[0], reward[0].numel()
         flat_obs = obs.reshape(k, n, *obs.shape[3:])
-        self.update(flat_obs, action.reshape(k, n, *action.shape[3:]), log_prob.reshape(k, n), adv.reshape(k, n),
-                    target.reshape(k, n))  # fmt: skip
+        with torch.no_grad():
+            z = self.net.norm(flat_obs)  # once: the values and every minibatch see the same normalisation
+        adv, target = self._advantages(z, next_obs, reward, done, terminated)
+        self._update(z, action.reshape(k, n, *action.shape[3:]), log_prob.reshape(k, n), adv.reshape(k, n),
+                     target.reshape(k, n))  # fmt: skip
         self.net.update_norm(flat_obs)
 
     def learn_batch(self, progress: float, batch: Any) -> None:
