@@ -4,12 +4,13 @@ All train PPO on the original reward of ``--task`` for ``--frames`` frames per l
 ``--num-envs`` envs per learner, rollouts of ``--frames-per-batch`` frames, 10 epochs of
 minibatches of ``--minibatch-size``, lr 1e-3 annealed, gamma 0.98, GAE lambda 0.8, clip 0.2,
 value coefficient 0.5, grad-norm 0.5, 64x64 tanh MLPs, observation normalisation, one torch
-thread. Prints the aggregate training frames per second (all learners' frames over the
+thread (``--threads``). Prints the aggregate training frames per second (all learners' frames over the
 wall time, set-up included) of each and the ratio population / sequential last. For a
 MuJoCo task it also measures the raw physics rate (``mj_step`` of ``frame_skip`` substeps on
 the task's model, one core, times the cores) and prints the population's share of it;
 ``--profile`` times the population's phases (physics, vectorised step, resets, policy,
-update) with wall-clock timers around them.
+update) with wall-clock timers around them. ``--compile`` trains with ``algo.compile`` (its
+compilation is part of the set-up time, from torch's on-disk cache after a first run).
 
     python bench/bench_population.py [--k 16] [--frames 24576] [--task cartpole|hopper] [--sb3] [--profile]
     python bench/bench_population.py --task hopper --k 16 --frames 8192 --num-envs 16 \
@@ -53,6 +54,8 @@ def config(args: argparse.Namespace):
         lmbda=0.8,
         eval_episodes=0,
         device=args.device,
+        compile=args.compile,
+        threads=args.threads,
     )
 
 
@@ -98,7 +101,7 @@ class PhaseTimer:
     ``env.step`` loop, or the vectorised MuJoCo step); env step (the task env's ``_step`` around it:
     time limit, features, episode statistics, the output TensorDict); resets (the task env's
     ``_reset`` of finished sub-envs, gymnasium's ``env.reset`` included); policy (the rest of the
-    rollout: normalisation, forward, sampling, recording); update (``PPOCore.update``: the PPO
+    rollout: normalisation, forward, sampling, recording); update (``PPOCore._update``: the PPO
     epochs); other (rewards, returns, GAE, networks' set-up).
     """
 
@@ -117,7 +120,7 @@ class PhaseTimer:
         self._wrap(TaskEnv, "_reset", "resets")
         self._wrap(TaskEnv, "__init__", "env set-up")
         self._wrap(population, "_rollout", "policy")
-        self._wrap(core.PPOCore, "update", "update")
+        self._wrap(core.PPOCore, "_update", "update")
 
     def _wrap(self, owner, name: str, phase: str) -> None:
         fn = owner.__dict__[name]
@@ -205,9 +208,11 @@ def main() -> None:
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--physics-threads", type=int, default=None, help="MuJoCo physics threads (default: cores)")
     ap.add_argument("--no-batched-physics", action="store_true", help="MuJoCo: gymnasium's env.step per sub-env")
+    ap.add_argument("--threads", type=int, default=1, help="torch threads of every trainer, SB3's included")
+    ap.add_argument("--compile", action="store_true", help="algo.compile: the PPO step as one torch.compile graph")
     ap.add_argument("--profile", action="store_true", help="time the population's phases (a second run)")
     args = ap.parse_args()
-    torch.set_num_threads(1)
+    torch.set_num_threads(args.threads)
     print(f"{args.task}: K={args.k}, {args.frames} frames per learner, {args.num_envs} envs per learner, "
           f"batches of {args.frames_per_batch}, minibatches of {args.minibatch_size}")  # fmt: skip
     if args.sb3:

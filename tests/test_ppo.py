@@ -296,3 +296,35 @@ def test_update_takes_a_batch_smaller_than_a_minibatch_as_one():
     PPOCore(net, cfg).update(torch.randn(1, 10, 4), torch.randint(0, 2, (1, 10)), torch.full((1, 10), -0.69),
                              torch.randn(1, 10), torch.randn(1, 10))  # fmt: skip
     assert all(not torch.equal(a, b) for a, b in zip(before, net.parameters(), strict=True))
+
+
+@pytest.mark.parametrize("name", ["hopper", "taxi"])
+def test_compiled_step_matches_the_eager_one(name):
+    """algo.compile: one PPO iteration of K = 2 learners ends at the eager step's weights, up to rounding.
+
+    Hopper: TanhNormal, dense observations; Taxi: Categorical on index observations (OneHot).
+    """
+    task = tasks.get(name)
+    spec = make_env(task, num_envs=4).action_spec
+    k, e, t = 2, 4, 32
+    if task.obs_categories:
+        obs, next_obs = (torch.randint(0, task.obs_categories, (k, e, t, 1)) for _ in range(2))
+    else:
+        obs, next_obs = torch.randn(k, e, t, task.obs_dim), torch.randn(k, e, t, task.obs_dim)
+    action = torch.stack([torch.stack([spec.rand() for _ in range(t)], 1) for _ in range(k)])  # [K, E, T, ...]
+    log_prob, reward, done = torch.full((k, e, t), -1.2), torch.randn(k, e, t), torch.rand(k, e, t) < 0.1
+    weights = {}
+    for compiled in (False, True):
+        torch.manual_seed(0)
+        acs = [make_actor_critic(task.obs_dim, spec, task.discrete_actions, obs_categories=task.obs_categories)
+               for _ in range(k)]  # fmt: skip
+        net = BatchedActorCritic(acs)
+        cfg = PPOConfig(frames_per_batch=e * t, num_envs=e, minibatch_size=32, epochs=3, compile=compiled)
+        core = PPOCore(net, cfg)
+        before = [p.detach().clone() for p in net.parameters()]
+        core.learn(0.0, obs, action, log_prob, next_obs, reward, done, done)
+        weights[compiled] = [p.detach().clone() for p in net.parameters()]
+    moved = max((a - b).abs().max().item() for a, b in zip(weights[False], before, strict=True))
+    assert moved > 1e-3  # the update moved the weights (12 Adam steps of lr 3e-4)
+    for a, b in zip(weights[True], weights[False], strict=True):
+        torch.testing.assert_close(a, b, rtol=0, atol=1e-5)

@@ -75,6 +75,9 @@ class PPOCore:
         self.params = net.parameters()
         self.optim = torch.optim.Adam(self.params, lr=cfg.lr, eps=1e-5, fused=True)
         self.clip = (math.log1p(-cfg.clip_epsilon), math.log1p(cfg.clip_epsilon))
+        # algo.compile: loss, backward and clipping as one graph. The cache is per process and shared by
+        # every core of the same shapes; a second K makes the learner dimension dynamic (one more compile)
+        self._grads = torch.compile(self._clipped_grads) if getattr(cfg, "compile", False) else None
 
     def set_lr(self, progress: float) -> None:
         """The learning rate at ``progress`` (the fraction of the budget done): ``cfg.lr``, linearly
@@ -108,15 +111,39 @@ class PPOCore:
 
     def step(self, *minibatch: torch.Tensor | OneHot) -> None:
         """One Adam step of every learner on its minibatch, its gradient norm clipped on its own."""
-        self.optim.zero_grad(set_to_none=True)
-        self.loss(*minibatch).sum().backward()  # learners share no weights: each gets its own gradient
-        with torch.no_grad():  # clip_grad_norm_ per learner
-            grads = [p.grad for p in self.params]
-            norm = torch.stack([g.reshape(g.shape[0], -1).pow(2).sum(1) for g in grads]).sum(0).sqrt()
-            coef = (self.cfg.max_grad_norm / (norm + 1e-6)).clamp(max=1.0)
-            for g in grads:
-                g.mul_(coef.reshape(-1, *([1] * (g.ndim - 1))))
+        if self._grads is not None:  # algo.compile
+            grads = self._grads([p.detach() for p in self.params], *minibatch)
+            for p, g in zip(self.params, grads, strict=True):
+                p.grad = g
+        else:
+            self.optim.zero_grad(set_to_none=True)
+            self.loss(*minibatch).sum().backward()  # learners share no weights: each gets its own gradient
+            with torch.no_grad():
+                grads = [p.grad for p in self.params]
+                coef = self._clip_coef(grads)
+                for g in grads:
+                    g.mul_(coef.reshape(-1, *([1] * (g.ndim - 1))))
         self.optim.step()
+
+    def _clip_coef(self, grads: list[torch.Tensor]) -> torch.Tensor:
+        # clip_grad_norm_ per learner: the factor [K] of each learner's gradients
+        norm = torch.stack([g.reshape(g.shape[0], -1).pow(2).sum(1) for g in grads]).sum(0).sqrt()
+        return (self.cfg.max_grad_norm / (norm + 1e-6)).clamp(max=1.0)
+
+    def _clipped_grads(self, params: list[torch.Tensor], *minibatch: torch.Tensor | OneHot) -> list[torch.Tensor]:
+        # step()'s gradients as a function of the parameters (torch.func.grad), what algo.compile compiles
+        def total_loss(ps: list[torch.Tensor]) -> torch.Tensor:
+            own = self.net.parameters()
+            self.net.set_parameters(ps)
+            try:
+                return self.loss(*minibatch).sum()
+            finally:
+                self.net.set_parameters(own)
+
+        grads = torch.func.grad(total_loss)(params)
+        coef = self._clip_coef(grads)
+        # contiguous, as the parameters: the fused Adam reads a gradient in the parameter's memory order
+        return [(g * coef.reshape(-1, *([1] * (g.ndim - 1)))).contiguous() for g in grads]
 
     def advantages(
         self, obs: torch.Tensor, next_obs: torch.Tensor, reward: torch.Tensor, done: torch.Tensor,

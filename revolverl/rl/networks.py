@@ -156,6 +156,14 @@ class BatchedActorCritic:
         out = [t for layer in self.policy + self.value for t in layer]
         return out + ([self.log_scale] if self.log_scale is not None else [])
 
+    def set_parameters(self, params: list[torch.Tensor]) -> None:
+        """Use ``params`` (as :meth:`parameters` lists them) as the networks' tensors."""
+        n, m = len(self.policy), len(self.value)
+        pairs = [(params[2 * i], params[2 * i + 1]) for i in range(n + m)]
+        self.policy, self.value = pairs[:n], pairs[n:]
+        if self.log_scale is not None:
+            self.log_scale = params[2 * (n + m)]
+
     def norm(self, obs: torch.Tensor) -> torch.Tensor | OneHot:
         """``[K, N, D]`` raw to normalised observations, each learner with its own statistics.
 

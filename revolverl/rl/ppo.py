@@ -46,6 +46,9 @@ class PPOConfig:
         threads: torch intra-op threads (1: small MLPs gain nothing from more, and several
             runs side by side would oversubscribe the cores); 0 leaves torch's default.
         device: where networks and envs live: ``cpu``, ``cuda``, ``cuda:i`` (checked against this machine).
+        compile: each minibatch step's loss, gradient and clipping as one ``torch.compile`` graph (ours:
+            off). About 40% less update time on the K = 16 Hopper shapes (``bench/README.md``), for
+            20-40 s of compilation per process and shape; not bit-identical to the eager step.
     """
 
     frames: int = 1_000_000
@@ -69,6 +72,7 @@ class PPOConfig:
     eval_episodes: int = 10
     threads: int = 1
     device: str = "cpu"
+    compile: bool = False
 
     def __post_init__(self):
         self.hidden = tuple(self.hidden)
