@@ -17,6 +17,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+import torch
 
 from revolverl.tasks import Metric, Task
 
@@ -210,6 +211,22 @@ def test_the_metric_kinds(tmp_path):
     assert expr.metric_term(b).tolist() == pytest.approx([0.0, -0.7])
     assert from_spec("r", _env("r", metric={"kind": "success"})["task"]).metric_term(b).tolist() == [1.0, 0.0]
     assert from_spec("r", _env("r", metric={"kind": "original_return"})["task"]).metric_term(b).tolist() == [3.0, -1.0]
+
+
+def test_a_config_task_penalty_makes_no_penalty_its_reward_plus_the_cost():
+    """env.task.penalty on gymnasium's MountainCarContinuous: its reward charges 0.1 * action^2 per step."""
+    from revolverl.envs import make_env
+    from revolverl.tasks import from_spec, load
+
+    task = load(str(HERE.parent / "conf" / "env" / "mountain_car_continuous.yaml"))
+    assert task.has_penalty and task.spec.penalty == "mul(0.1, mul(ctrl_0, ctrl_0))"
+    td = make_env(task, "no_penalty", num_envs=3, seed=0).rollout(50)
+    action, nxt = td["action"][..., 0], td["next"]
+    torch.testing.assert_close(nxt["reward"].squeeze(-1), nxt["original_reward"].squeeze(-1) + 0.1 * action**2)
+    assert float(nxt["reward_penalty"].sum()) > 0  # a random policy pays a control cost
+    assert not from_spec("r", _env("r", metric={"kind": "success"})["task"]).has_penalty
+    with pytest.raises(ValueError, match=r"env\.task\.penalty='mul\(0\.1, speed\)': unknown name"):
+        from_spec("r", _env("r", metric={"kind": "success"}, penalty="mul(0.1, speed)")["task"])
 
 
 def test_an_entry_point_registers_a_task(monkeypatch):

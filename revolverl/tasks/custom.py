@@ -82,6 +82,10 @@ class TaskSpec:
         info: ``info`` keys exposed as float features.
         prev_features: also expose each observation feature of s as ``prev_<name>``.
         metric: the end-goal metric M (:class:`MetricSpec`).
+        penalty: the penalty terms inside the env's own reward, as one program in the reward language
+            over the features, its value a cost (>= 0) per step, e.g. ``mul(0.1, mul(ctrl_0, ctrl_0))``
+            for a control cost; the ``no_penalty`` reward is the env's reward plus it. Null: none
+            (``no_penalty`` is refused).
     """
 
     gym_id: str = ""
@@ -92,6 +96,7 @@ class TaskSpec:
     info: list[str] = field(default_factory=list)
     prev_features: bool = False
     metric: MetricSpec = field(default_factory=MetricSpec)
+    penalty: str | None = None
 
     def __post_init__(self):
         if not self.gym_id:
@@ -160,19 +165,28 @@ class ConfigTask(Task):
             return (b.terminated & ~b.truncated).astype(np.float64)
         if kind == "original_return":
             return np.asarray(b.reward, dtype=np.float64)
-        return self._metric_program()(self.step_features(b), dtype=torch.float64).numpy().astype(np.float64)
+        return self._run("metric", self.spec.metric.expression, b)
 
-    def _metric_program(self):
+    def penalty(self, b: StepBatch) -> np.ndarray:
+        return self._run("penalty", self.spec.penalty, b) if self.spec.penalty else np.zeros(len(b.reward))
+
+    @property
+    def has_penalty(self) -> bool:
+        return bool(self.spec.penalty)
+
+    def _run(self, key: str, expression: str, b: StepBatch) -> np.ndarray:
+        # the spec's program `key` on a transition batch; parsed once per process (a worker's copy
+        # parses its own)
         from revolverl.gp.program import RewardProgram
 
-        program = self.__dict__.get("_program")
-        if program is None:  # parsed once per process (a worker's copy parses its own)
-            program = RewardProgram.from_string(self.spec.metric.expression, self.features)
-            self.__dict__["_program"] = program
-        return program
+        programs = self.__dict__.setdefault("_programs", {})
+        if key not in programs:
+            programs[key] = RewardProgram.from_string(expression, self.features)
+        out = programs[key](self.step_features(b), dtype=torch.float64)
+        return out.numpy().astype(np.float64).reshape(len(b.reward))
 
     def __getstate__(self) -> dict[str, Any]:
-        return {k: v for k, v in self.__dict__.items() if k != "_program"}
+        return {k: v for k, v in self.__dict__.items() if k != "_programs"}
 
     def step_features(self, b: StepBatch) -> dict[str, torch.Tensor]:
         """Every feature of a numpy transition batch, as ``[E]`` tensors (what the metric expression reads)."""
@@ -294,11 +308,14 @@ def from_spec(name: str, spec: TaskSpec | Mapping[str, Any], **options: Any) -> 
         spec=spec,
         layout={"obs": obs, "categories": categories, "obs_dim": obs_dim, "actions": actions, "discrete": discrete},
     )
-    if m.kind == "expression":
+    checked = {"metric.expression": m.expression if m.kind == "expression" else None, "penalty": spec.penalty}
+    for key, text in checked.items():
+        if text is None:
+            continue
         try:
-            RewardProgram.from_string(m.expression, task.features)
+            RewardProgram.from_string(text, task.features)
         except ValueError as err:
-            raise ValueError(f"env.task.metric.expression={m.expression!r}: {err}") from None
+            raise ValueError(f"env.task.{key}={text!r}: {err}") from None
     return task
 
 
