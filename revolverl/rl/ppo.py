@@ -47,7 +47,7 @@ class PPOConfig:
             runs side by side would oversubscribe the cores); 0 leaves torch's default.
         device: where networks and envs live: ``cpu``, ``cuda``, ``cuda:i`` (checked against this machine).
         compile: each minibatch step's loss, gradient and clipping as one ``torch.compile`` graph (ours:
-            off). About 40% less update time on the K = 16 Hopper shapes (``bench/README.md``), for
+            off). 30-40% less update time on the K = 16 Hopper shapes (``bench/README.md``), for
             20-40 s of compilation per process and shape; not bit-identical to the eager step.
     """
 

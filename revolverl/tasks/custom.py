@@ -310,7 +310,7 @@ def from_spec(name: str, spec: TaskSpec | Mapping[str, Any], **options: Any) -> 
     )
     checked = {"metric.expression": m.expression if m.kind == "expression" else None, "penalty": spec.penalty}
     for key, text in checked.items():
-        if text is None:
+        if not text:
             continue
         try:
             RewardProgram.from_string(text, task.features)
