@@ -15,6 +15,10 @@ compilation is part of the set-up time, from torch's on-disk cache after a first
     python bench/bench_population.py [--k 16] [--frames 24576] [--task cartpole|hopper] [--sb3] [--profile]
     python bench/bench_population.py --task hopper --k 16 --frames 8192 --num-envs 16 \
         --frames-per-batch 2048 --minibatch-size 64 --sb3 --profile   # the paper's Hopper PPO settings
+
+``--processes 2`` also times the K learners as 2 populations of K/2 in 2 processes side by side,
+as an evolve's 2 workers run ``evaluator.batch=K`` population jobs: one's update overlaps the
+other's physics.
 """
 
 from __future__ import annotations
@@ -65,6 +69,28 @@ def population_fps(args: argparse.Namespace) -> float:
     t0 = time.perf_counter()
     res = train_population(make_task(args), ["original"] * args.k, config(args), list(range(args.k)))
     return sum(r.frames for r in res) / (time.perf_counter() - t0)
+
+
+def _population_span(args: argparse.Namespace) -> tuple[int, float, float]:
+    # one process of --processes: its frames and (start, end) on the shared wall clock
+    from revolverl.rl.population import train_population
+
+    torch.set_num_threads(args.threads)
+    t0 = time.time()
+    res = train_population(make_task(args), ["original"] * args.k, config(args), list(range(args.k)))
+    return sum(r.frames for r in res), t0, time.time()
+
+
+def processes_fps(args: argparse.Namespace) -> float:
+    """``--processes`` populations of ``K / processes`` learners side by side (as an evolve's workers run
+    ``evaluator.batch=K``): all their frames over the wall time from the first start to the last end."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    part = argparse.Namespace(**{**vars(args), "k": args.k // args.processes})
+    with ProcessPoolExecutor(args.processes, mp_context=mp.get_context("spawn")) as pool:
+        spans = list(pool.map(_population_span, [part] * args.processes))
+    return sum(f for f, _, _ in spans) / (max(e for _, _, e in spans) - min(s for _, s, _ in spans))
 
 
 def raw_physics_rate(task, seconds: float = 3.0) -> float:
@@ -209,6 +235,12 @@ def main() -> None:
     ap.add_argument("--physics-threads", type=int, default=None, help="MuJoCo physics threads (default: cores)")
     ap.add_argument("--no-batched-physics", action="store_true", help="MuJoCo: gymnasium's env.step per sub-env")
     ap.add_argument("--threads", type=int, default=1, help="torch threads of every trainer, SB3's included")
+    ap.add_argument(
+        "--processes",
+        type=int,
+        default=1,
+        help="also time K learners as this many populations side by side (an evolve's workers)",
+    )
     ap.add_argument("--compile", action="store_true", help="algo.compile: the PPO step as one torch.compile graph")
     ap.add_argument("--profile", action="store_true", help="time the population's phases (a second run)")
     args = ap.parse_args()
@@ -222,6 +254,10 @@ def main() -> None:
     print(f"RevolveRL ppo.train, sequential: {seq:9.0f} frames/s  ({args.sequential_runs} runs)")
     pop = population_fps(args)
     print(f"RevolveRL population (K={args.k}):   {pop:9.0f} frames/s")
+    if args.processes > 1:
+        side = processes_fps(args)
+        print(f"RevolveRL {args.processes} populations (K={args.k // args.processes} each), side by side: "
+              f"{side:9.0f} frames/s")  # fmt: skip
     task = make_task(args)
     from revolverl.tasks.mujoco import MujocoTask
 
@@ -230,6 +266,8 @@ def main() -> None:
         kind = "batched" if task.simulator == "mujoco" else "gymnasium"
         print(f"raw mj_step rate: {raw:9.0f} env steps/s on one core, x {cores} cores = {raw * cores:.0f}; "
               f"population at {pop / (raw * cores):.1%} of it ({kind} physics)")  # fmt: skip
+        if args.processes > 1:
+            print(f"{args.processes} populations side by side at {side / (raw * cores):.1%} of it")
     if args.profile:
         timer = PhaseTimer()
         t0 = time.perf_counter()
@@ -242,6 +280,8 @@ def main() -> None:
         timer.report(wall, args.k * args.frames)
     if args.sb3:
         print(f"ratio (population / SB3): {pop / peer:.2f}x")
+        if args.processes > 1:
+            print(f"ratio ({args.processes} populations side by side / SB3): {side / peer:.2f}x")
     print(f"ratio (population / sequential): {pop / seq:.2f}x")
 
 
