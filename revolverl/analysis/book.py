@@ -27,6 +27,7 @@ from revolverl.analysis.summary import markdown, summarize, table2, training_cur
 from revolverl.evaluation.records import RunRecord, read_journal
 from revolverl.runtime.files import atomic_write_text, write_json
 
+JOURNAL = "runs.jsonl.gz"  # a comparison's journal in the book: compressed, byte-stable (api.reproduce)
 COMPARISONS = {"compare": "PPO", "dqn": "DQN (ours)", "sb3_dqn": "DQN (stable-baselines3)"}
 
 # the paper's Table II (TAC): RevolveRL, PPO (orig. reward), ReLara, ROSA, LISR, EORP
@@ -52,10 +53,15 @@ def labels_of(folder: Path) -> dict[str, str]:
     return json.loads(path.read_text()) if path.is_file() else {}
 
 
+def journal_of(folder: Path) -> Path:
+    """A comparison folder's journal: the book's compressed copy (:data:`JOURNAL`), else the run's ``runs.jsonl``."""
+    return folder / JOURNAL if (folder / JOURNAL).is_file() else folder / "runs.jsonl"
+
+
 def comparison_runs(folder: Path) -> tuple[dict[str, Any], list[RunRecord]]:
-    """A comparison folder's settings (its ``config.yaml``) and every training's record (``runs.jsonl``)."""
+    """A comparison folder's settings (its ``config.yaml``) and every training's record (:func:`journal_of`)."""
     cfg = OmegaConf.to_container(OmegaConf.load(folder / "config.yaml"), resolve=True)
-    latest = {r.cache_key: r for r in read_journal(folder / "runs.jsonl")}  # a resumed run: the last line wins
+    latest = {r.cache_key: r for r in read_journal(journal_of(folder))}  # a resumed run: the last line wins
     runs = []
     for r in latest.values():
         run = r.seeds[0]

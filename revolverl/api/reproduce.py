@@ -16,6 +16,7 @@ and figures. Stages:
 from __future__ import annotations
 
 import copy
+import gzip
 import json
 import shutil
 from dataclasses import dataclass, field
@@ -24,7 +25,7 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from revolverl.analysis.book import result_figures, table2_book, write_tables
+from revolverl.analysis.book import JOURNAL, result_figures, table2_book, write_tables
 from revolverl.api.compare import compare
 from revolverl.api.evolve import CHECKPOINTS, evolve
 from revolverl.runtime.files import atomic_write_text, write_json
@@ -37,7 +38,6 @@ EVOLVE_FILES = (
     "config.yaml",
     "original_reward.json",
 )
-COMPARE_FILES = ("runs.jsonl", "config.yaml")
 
 
 @dataclass
@@ -101,7 +101,18 @@ def _compare_stage(cfg: dict[str, Any], work: Path, out: Path, progress: bool) -
     if (work / "runs.jsonl").is_file():
         cfg["resume"] = str(work)
     compare(cfg, out=work, progress=progress)
-    _copy(work, out, COMPARE_FILES)
+    _copy_comparison(work, out)
+
+
+def _copy_comparison(work: Path, out: Path) -> None:
+    """A comparison's settings and its journal, gzipped without a timestamp (the same runs, the same bytes).
+
+    Blackjack's 60 trainings of ~68k episodes keep every training episode's fitness (the stability
+    column): 25 MB as text, 1.6 MB compressed.
+    """
+    _copy(work, out, ("config.yaml",))
+    (out / JOURNAL).write_bytes(gzip.compress((work / "runs.jsonl").read_bytes(), compresslevel=9, mtime=0))
+    (out / "runs.jsonl").unlink(missing_ok=True)  # an older book's uncompressed copy
 
 
 def _label(seed: int, best: dict[str, Any], evolved: str) -> str:
@@ -160,7 +171,7 @@ def reproduce(plan: ResultPlan, progress: bool = True) -> list[Path]:
 
         cfg = {**plan.sb3_dqn, "rewards": _with_evolved(plan.sb3_dqn.get("rewards", ["original"]), evolved)}
         sb3_compare(cfg, plan.work / "sb3_dqn", progress)
-        _copy(plan.work / "sb3_dqn", out / "sb3_dqn", COMPARE_FILES)
+        _copy_comparison(plan.work / "sb3_dqn", out / "sb3_dqn")
     for mode, seeds in sorted(plan.ablation.items()):
         for s, c in sorted(seeds.items()):
             _evolve_stage(c, plan.work / "ablation" / mode / f"seed{s}", out / "ablation" / mode / f"seed{s}", progress)

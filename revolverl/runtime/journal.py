@@ -3,11 +3,13 @@
 A record is appended as one line and fsynced, so a crash loses at most the line
 being written. When a journal is read back, a truncated last line (the write a
 SIGKILL interrupted) is detected and cut off the file, so that the next append
-starts on a line of its own; corruption anywhere else is an error.
+starts on a line of its own; corruption anywhere else is an error. A ``.gz`` journal (a
+finished one, compressed for the results book) is read as it is, never repaired.
 """
 
 from __future__ import annotations
 
+import gzip
 import json
 import os
 import warnings
@@ -39,7 +41,10 @@ def read_jsonl(path: str | os.PathLike, repair: bool = True) -> list[dict[str, A
     path = Path(path)
     if not path.exists():
         return []
-    text = path.read_text(encoding="utf-8", errors="replace")
+    if path.suffix == ".gz":
+        text, repair = gzip.decompress(path.read_bytes()).decode("utf-8", errors="replace"), False
+    else:
+        text = path.read_text(encoding="utf-8", errors="replace")
     lines = text.split("\n")
     tail = lines.pop()  # "" when the file ends with a newline, as every complete append does
     out = []
