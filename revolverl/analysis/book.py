@@ -3,7 +3,7 @@
 A result folder (``docs/results/<result>/``, written by ``recipes/reproduce.py``) holds only small
 text runs: ``evolve/seed<s>/`` (each GP seed's ``logbook.csv``, ``best_reward.json``, ...),
 ``ablation/<mode>/seed<s>/logbook.csv`` (the F_train ablation), and one folder per comparison
-(``compare/``, ``dqn/``, ``sb3_dqn/``) with its ``runs.jsonl`` and ``config.yaml``. Everything
+(``compare/``, ``dqn/``, ``sb3_dqn/``) with its journal (``runs.jsonl.gz``) and ``config.yaml``. Everything
 else is derived here, from those files alone, so a test can regenerate it and compare:
 ``tables.md`` and ``tables.json`` (:func:`result_tables`), the PNGs (:func:`result_figures`) and,
 over every result, ``docs/results/table2.md`` beside the paper's values (:func:`table2_book`).
@@ -212,7 +212,7 @@ def result_tables(folder: str | Path) -> tuple[str, dict[str, Any]]:
         ]
         lines.append("")
     for name, learner in COMPARISONS.items():
-        if not (folder / name / "runs.jsonl").is_file():
+        if not journal_of(folder / name).is_file():
             continue
         cfg, _ = comparison_runs(folder / name)
         summary = comparison_summary(folder / name, labels)
