@@ -293,7 +293,8 @@ def result_figures(folder: str | Path, bounds: tuple[float | None, float | None]
     labels, _, data = labels_of(folder), None, json.loads((folder / "tables.json").read_text())
     env = data.get("env") or data["result"]
     written = []
-    panels = {COMPARISONS[n]: _curves(folder / n, labels) for n in COMPARISONS if n in data}
+    # the env in each panel's title: a y label with it is cut off for long env names
+    panels = {f"{env}: {COMPARISONS[n]}": _curves(folder / n, labels) for n in COMPARISONS if n in data}
     panels = {k: v for k, v in panels.items() if v}
     if panels:
         written.append(
@@ -302,7 +303,7 @@ def result_figures(folder: str | Path, bounds: tuple[float | None, float | None]
                 folder / "learning_curves.png",
                 bounds=bounds,
                 smooth=5,
-                ylabel=f"{env}: training fitness M (episodes, smoothed over 5)",
+                ylabel="training fitness M (smoothed over 5 episodes)",
             )
         )
     if "compare" in data:
