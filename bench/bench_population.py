@@ -64,11 +64,8 @@ def config(args: argparse.Namespace):
 
 
 def population_fps(args: argparse.Namespace) -> float:
-    from revolverl.rl.population import train_population
-
-    t0 = time.perf_counter()
-    res = train_population(make_task(args), ["original"] * args.k, config(args), list(range(args.k)))
-    return sum(r.frames for r in res) / (time.perf_counter() - t0)
+    frames, start, end = _population_span(args)
+    return frames / (end - start)
 
 
 def _population_span(args: argparse.Namespace) -> tuple[int, float, float]:
