@@ -84,17 +84,17 @@ def _wait_for_lock(run: Path, proc: subprocess.Popen, timeout: float = 300) -> N
 
 @pytest.fixture
 def finished(tmp_path):
-    """A finished one-generation evolve run, to be resumed for more generations."""
+    """A finished one-generation evolve run at 4096 frames, to be resumed for more generations."""
     base = tmp_path / "base"
-    revolverl.evolve(compose_config("evolve", [*TINY, "gp.generations=1", "compare_original=false"]), out=base,
-                     progress=False)  # fmt: skip
+    revolverl.evolve(compose_config("evolve", [*TINY, "gp.generations=1", "algo.frames=4096",
+                                               "compare_original=false"]), out=base, progress=False)  # fmt: skip
     return base
 
 
 def test_two_resumes_of_one_run_directory_the_second_stops(tmp_path, finished, capsys):
     # long enough (3 more generations of 4 programs x 4096 frames) that the first still runs when the
     # second tries: with 1024 frames it could finish first on a fast machine, and the second then ran
-    more = [*TINY, "gp.generations=4", "algo.frames=4096", "compare_original=false"]
+    more = [*TINY, "gp.generations=4", "algo.frames=4096", "compare_original=false"]  # the budget it started with
     alone, contended = tmp_path / "alone", tmp_path / "contended"
     shutil.copytree(finished, alone)
     shutil.copytree(finished, contended)
@@ -114,7 +114,7 @@ def test_two_resumes_of_one_run_directory_the_second_stops(tmp_path, finished, c
 
 
 def test_a_killed_process_leaves_no_lock_behind(tmp_path, finished):
-    more = [*TINY, "gp.generations=3", "compare_original=false"]
+    more = [*TINY, "gp.generations=3", "algo.frames=4096", "compare_original=false"]
     killed = _recipe(*more, f"resume={finished}", f"hydra.run.dir={tmp_path / 'hydra'}", wait=False)
     _wait_for_lock(finished, killed)
     os.kill(killed.pid, signal.SIGKILL)

@@ -153,7 +153,7 @@ CASES = [
     ),
     # run directories
     ("evolve", ["resume=/no/such/run"], "is not a run directory"),
-    ("evolve", ["resume={earlier}/run", "env=cartpole"], "is from task 'mock', not 'cartpole'"),
+    ("evolve", ["resume={earlier}/run", "env=cartpole"], "was trained with other settings (task: 'mock' -> 'cartpole'"),
     ("evolve", ["resume={earlier}/other_version"], "has format version 99; this RevolveRL reads version 1"),
 ]
 

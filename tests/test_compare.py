@@ -92,7 +92,7 @@ def test_compare_resume_keeps_finished_trainings_and_bad_input(tmp_path):
         (["rewards=[original,bogus]"], "unknown reward spec 'bogus'; accepted: original, no_penalty"),
         (["rewards=['expr:add(velocity)']"], "add"),
         (["algo=dqn"], "algo=dqn needs discrete actions"),
-        ([f"resume={tmp_path}", "algo.frames=2048"], "trained with other env, algo or baselines settings"),
+        ([f"resume={tmp_path}", "algo.frames=2048"], "trained with other settings (algo.frames: 1024 -> 2048)"),
     ]:
         with pytest.raises(ValueError, match=re.escape(message)):
             revolverl.compare(compose_config("compare", [*COMPARE, *bad]), out=tmp_path / "bad", progress=False)

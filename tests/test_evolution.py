@@ -1,8 +1,10 @@
 """The GP loop, the evaluator (cache, journal, backends) and the evolve recipe."""
 
+import dataclasses
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -121,6 +123,39 @@ def test_cache_trains_each_canonical_program_once_and_journal_resumes(tmp_path):
     ev2 = Evaluator(spec, "serial", journal=journal, evaluate_fn=CountingEval.fn)
     ev2.evaluate([RewardProgram.from_string("add(y, x)", F)])
     assert len(CountingEval.calls) == 3 and ev2.hits == 1
+
+
+def test_journal_trained_with_other_settings_is_refused_and_kept(tmp_path):
+    """A cache key names the program, not the budget: a resume with another budget would mix the two."""
+    CountingEval.calls = []
+    journal = tmp_path / "evaluations.jsonl"
+    spec = EvalSpec(task="toy", task_options={}, algo={"frames": 100, "threads": 1}, seeds=[0, 1])
+    Evaluator(spec, "serial", journal=journal, evaluate_fn=CountingEval.fn).evaluate(
+        [RewardProgram.from_string("x", F)]
+    )
+    before = journal.read_text(), (tmp_path / "evaluations.settings.json").read_text()
+    for change, message in [
+        ({"algo": {"frames": 200, "threads": 1}}, "algo.frames: 100 -> 200"),
+        ({"seeds": [0, 2]}, "seeds: [0, 1] -> [0, 2]"),  # a program's result is over the spec's seeds
+        ({"eval_episodes": 5}, "eval_episodes: None -> 5"),
+        ({"task": "mock"}, "task: 'toy' -> 'mock'"),
+    ]:
+        with pytest.raises(ValueError, match=re.escape(message) + ".*resume with the same settings"):
+            Evaluator(dataclasses.replace(spec, **change), "serial", journal=journal, evaluate_fn=CountingEval.fn)
+    assert (journal.read_text(), (tmp_path / "evaluations.settings.json").read_text()) == before
+    # how a training runs may change: torch's threads, the device
+    again = Evaluator(dataclasses.replace(spec, algo={"frames": 100, "threads": 2, "device": "cuda"}), "serial",
+                      journal=journal, evaluate_fn=CountingEval.fn)  # fmt: skip
+    assert again.evaluate([RewardProgram.from_string("x", F)])[0].fitness == 1.0 and len(CountingEval.calls) == 1
+    # single-seed runs name their own seed: a comparison may add seeds
+    runs = tmp_path / "runs.jsonl"
+    Evaluator(spec, "serial", journal=runs, run_fn=_one_run).runs(["original"], [500])
+    more = Evaluator(dataclasses.replace(spec, seeds=[500, 501]), "serial", journal=runs, run_fn=_one_run)
+    assert [r.seed for r in more.runs(["original"], [500, 501])] == [500, 501] and len(read_journal(runs)) == 2
+
+
+def _one_run(spec, reward, seed):
+    return EvalResult(reward, reward, float(seed), frames=1, seed=seed)
 
 
 def test_population_seeded_with_duplicates_trains_each_program_once(tmp_path):

@@ -1,5 +1,7 @@
 """The gymnasium wrapper: the evolved reward and M outside TorchRL, and the checkers of gymnasium and SB3."""
 
+import re
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -90,7 +92,7 @@ def test_sb3_dqn_comparison_records_resumes_and_runs_on_one_thread(tmp_path):
     from revolverl.evaluation import comparison_seeds
 
     config = {"env": {"name": "taxi"}, "rewards": ["original", "expr:-1.0"], "seeds": 2, "frames": 300,
-              "eval_episodes": 2, "settings": {"learning_starts": 50}}  # fmt: skip
+              "eval_episodes": 2, "settings": {"learning_starts": 50}, "workers": 1}  # fmt: skip
     threads = torch.get_num_threads()
     try:
         torch.set_num_threads(2)
@@ -115,8 +117,14 @@ def test_sb3_dqn_comparison_records_resumes_and_runs_on_one_thread(tmp_path):
     assert ((tmp_path / "runs.jsonl").read_text(), (tmp_path / "config.yaml").read_text()) == before
     assert sorted(r.F_post for r in again) == sorted(r.F_post for r in runs)
     # other settings on the same folder would mix two budgets in one journal: refused, nothing overwritten
-    with pytest.raises(ValueError, match=r"trained with other \['algo'\]"):
+    with pytest.raises(ValueError, match=re.escape("trained with other settings (algo.frames: 300 -> 400)")):
         sb3_compare({**config, "frames": 400}, tmp_path, progress=False)
     with pytest.raises(ValueError, match="'threads' is not a DQN argument"):
         sb3_compare({**config, "settings": {"threads": 2}}, tmp_path, progress=False)
+    with pytest.raises(ValueError, match=re.escape("sb3_dqn workers=0 is invalid: must be an integer >= 1")):
+        sb3_compare({**config, "workers": 0}, tmp_path, progress=False)
     assert ((tmp_path / "runs.jsonl").read_text(), (tmp_path / "config.yaml").read_text()) == before
+    # a third seed, in 2 worker processes (the default: one per core): the two seeds journaled are kept
+    more = sb3_compare({**config, "seeds": 3, "workers": 2}, tmp_path, progress=False)
+    assert (tmp_path / "runs.jsonl").read_text().startswith(before[0]) and len(more) == 6
+    assert sorted(r.F_post for r in more if r.seed in seeds) == sorted(r.F_post for r in runs)

@@ -8,7 +8,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from omegaconf import OmegaConf
 from tqdm import tqdm
 
 from revolverl import baselines
@@ -25,7 +24,7 @@ from revolverl.api.config import CompareConfig, load
 from revolverl.api.runs import make_backend, make_task, run_dir, save_config, tracker
 from revolverl.envs import parse_reward
 from revolverl.evaluation import EvalSpec, Evaluator, RunRecord, cache_key, comparison_seeds
-from revolverl.rl import PPOConfig, algo_config, algo_dict
+from revolverl.rl import PPOConfig, algo_dict
 from revolverl.runtime import RunLock, atomic_write_text, write_json
 from revolverl.tasks import Task
 
@@ -71,18 +70,6 @@ def reward_specs(rewards: list[str], task: Task) -> list[str]:
     return out
 
 
-def _check_resume(out: Path, cfg: CompareConfig, settings: dict) -> None:
-    before = OmegaConf.load(out / "config.yaml") if (out / "config.yaml").is_file() else None
-    if before is not None and (
-        before.env.name != cfg.env.name
-        or algo_config(before.algo) != cfg.algo
-        or OmegaConf.to_container(before.get("baselines") or {}, resolve=True) != settings
-    ):
-        raise ValueError(
-            f"resume={cfg.resume!r} trained with other env, algo or baselines settings; resume with the same"
-        )
-
-
 def compare(
     config: CompareConfig | Mapping[str, Any] | None = None, out: str | Path | None = None, progress: bool = True
 ) -> CompareResult:
@@ -99,11 +86,10 @@ def compare(
         baselines.config(name, settings.get(name))
     seeds = comparison_seeds(cfg.seed, cfg.seeds)
     spec = EvalSpec(task=task.name, task_options=dict(cfg.env.options), task_object=task, algo=algo_dict(cfg.algo),
-                    seeds=seeds, eval_episodes=cfg.eval_episodes, baselines={n: settings.get(n) or {} for n in used},
+                    seeds=seeds, eval_episodes=cfg.eval_episodes,
+                    baselines={n: dict(settings.get(n) or {}) for n in sorted({*settings, *used})},
                     detail=True)  # fmt: skip
-    with RunLock(out):
-        if cfg.resume:
-            _check_resume(out, cfg, settings)
+    with RunLock(out):  # the evaluator refuses a resumed journal trained with other settings
         return _compare(cfg, task, rewards, spec, out, progress)
 
 

@@ -25,6 +25,7 @@ from revolverl.envs.wrapper import EvolvedRewardWrapper
 from revolverl.evaluation import EvalResult, EvalSpec, Evaluator, RunRecord, comparison_seeds
 from revolverl.evaluation.seeds import post_seed
 from revolverl.gp.program import RewardProgram
+from revolverl.runtime.backends import Backend
 from revolverl.runtime.files import atomic_write_text
 
 # SB3's DQN defaults, but lr 1e-4, target update 10k steps, exploration fraction 0.1 (the issue's cross-check)
@@ -140,7 +141,8 @@ def sb3_compare(config: dict[str, Any], out: str | Path, progress: bool = True) 
     Args:
         config: ``env`` (``{"name": ...}``), ``rewards``, ``seeds``, ``seed``, ``frames``,
             ``eval_episodes``, ``threshold``, ``permutations``, ``settings`` (SB3 ``DQN`` keyword
-            arguments over :data:`SB3_DQN`) and ``threads`` (torch's, default 1).
+            arguments over :data:`SB3_DQN`), ``threads`` (torch's per training, default 1) and
+            ``workers`` (trainings side by side, in processes; default: one per core; 1: in this process).
         out: the folder (``runs.jsonl``, ``config.yaml``).
         progress: print one line per finished training.
 
@@ -151,8 +153,12 @@ def sb3_compare(config: dict[str, Any], out: str | Path, progress: bool = True) 
     out.mkdir(parents=True, exist_ok=True)
     seeds = comparison_seeds(int(config.get("seed", 0)), int(config["seeds"]))
     settings = dict(config.get("settings") or {})
-    if "threads" in settings:
-        raise ValueError("sb3_dqn settings: 'threads' is not a DQN argument; set the config's threads key")
+    for key in ("threads", "workers"):
+        if key in settings:
+            raise ValueError(f"sb3_dqn settings: {key!r} is not a DQN argument; set the config's {key} key")
+    workers = config.get("workers")
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"sb3_dqn workers={workers!r} is invalid: must be an integer >= 1 (or null: one per core)")
     saved = {
         "env": dict(config["env"]),
         "rewards": list(config["rewards"]),
@@ -169,37 +175,24 @@ def sb3_compare(config: dict[str, Any], out: str | Path, progress: bool = True) 
             **settings,
         },
     }
-    _check_resume(out, saved)
-    atomic_write_text(out / "config.yaml", OmegaConf.to_yaml(OmegaConf.create(saved)))
-    # the one journal and resume of the project: the evaluator's, with this module's job in place of PPO's
+    # the one journal and resume of the project: the evaluator's, with this module's job in place of PPO's;
+    # it refuses a folder trained with other settings (torch's threads may differ), before anything is written
     spec = EvalSpec(task=saved["env"]["name"], task_options={}, algo=saved["algo"], seeds=seeds,
                     eval_episodes=saved["eval_episodes"], detail=True)  # fmt: skip
+    backend = "serial" if workers == 1 else Backend("processes", workers)
+    evaluator = Evaluator(spec, backend, journal=out / "runs.jsonl", run_fn=_run)
+    atomic_write_text(out / "config.yaml", OmegaConf.to_yaml(OmegaConf.create(saved)))
 
     def report(result: EvalResult) -> None:
         if progress:
             print(f"sb3_dqn {result.key} seed {result.seed}: F_post {result.fitness:.4g} ({result.wall_time:.0f} s)",
                   flush=True)  # fmt: skip
 
-    evaluator = Evaluator(spec, "serial", journal=out / "runs.jsonl", run_fn=_run)
     try:
         results = evaluator.runs(saved["rewards"], seeds, detail=True, on_result=report)
     finally:
         evaluator.close()
     return [r.seeds[0] for r in results]
-
-
-def _check_resume(out: Path, saved: dict[str, Any]) -> None:
-    """Refuse to add runs to a folder whose journal was trained with other settings (the journal's key
-    is the reward and seed only: the old and new runs would mix). Torch's thread count may differ."""
-    if not (out / "config.yaml").is_file():
-        return
-    before = OmegaConf.to_container(OmegaConf.load(out / "config.yaml"), resolve=True)
-    old_algo, new_algo = ({k: v for k, v in a.items() if k != "threads"} for a in (before["algo"], saved["algo"]))
-    changed = [f for f in ("env", "seed", "eval_episodes") if before.get(f) != saved[f]]
-    changed += ["algo"] if old_algo != new_algo else []
-    if changed:
-        raise ValueError(f"sb3_dqn folder {str(out)!r} was trained with other {changed}; resume with the same "
-                         "settings, or give another folder")  # fmt: skip
 
 
 def _run(spec: EvalSpec, reward: str, seed: int) -> EvalResult:

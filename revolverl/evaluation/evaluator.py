@@ -5,7 +5,8 @@ Every evaluation is a full training per seed. The evaluator
 * skips what it has already trained: a program by its canonical :attr:`RewardProgram.key`
   and the budget fraction trained (successive halving's rungs), a single-seed run by (reward,
   seed) (:attr:`~revolverl.evaluation.EvalResult.cache_key`), in this run or in the journal
-  of the run it resumes;
+  of the run it resumes, and refuses a journal trained with other settings (its
+  ``<journal>.settings.json``: :meth:`EvalSpec.settings`), whose results would mix with the new ones;
 * appends one :class:`~revolverl.evaluation.EvalResult` line per result to its journal as soon
   as it is known, with the generation that asked for it, so a crash loses only the trainings
   in flight;
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import json
 import math
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
@@ -32,6 +34,7 @@ from revolverl.evaluation.records import EvalResult, RunRecord, cache_key, read_
 from revolverl.evaluation.spec import EvalSpec
 from revolverl.gp.program import RewardProgram
 from revolverl.runtime.backends import Backend, JobFailed
+from revolverl.runtime.files import atomic_write_text
 from revolverl.runtime.journal import append_jsonl
 
 __all__ = ["Evaluator"]
@@ -46,6 +49,7 @@ class Evaluator:
         workers: processes for ``processes``, CPUs of a local Ray (default: one per core).
         address: a Ray cluster to connect to (``ray`` only; None starts a local one).
         journal: path of the journal (None: no journal); results already in it are not trained again.
+            Its settings go beside it (``runs.jsonl`` -> ``runs.settings.json``).
         evaluate_fn: the function scoring one expression (tests substitute a cheap one).
         batch: learners per job (``evaluator.batch``): above 1, the new programs go to the
             workers in groups of at most ``max(1, batch // len(seeds))`` (as even as can be,
@@ -87,6 +91,37 @@ class Evaluator:
         if self.journal is not None and self.journal.exists():
             for result in read_journal(self.journal):
                 self.cache[result.cache_key] = result
+        if self.journal is not None:
+            self._check_settings()
+
+    def _check_settings(self) -> None:
+        """Refuse a journal trained with other settings; record this run's beside it.
+
+        A cache key names the reward, the seed of a single-seed run and the budget fraction, not the
+        learner or the task, so new results would mix with old ones of another budget. The seeds may
+        change where every result names its own (compare adding seeds), not where a program's result
+        is over the spec's seeds (an evolve's).
+
+        Raises:
+            ValueError: naming each changed setting, its old and new value.
+        """
+        path = self.journal.with_name(f"{self.journal.stem}.settings.json")
+        now = self.spec.settings()
+        if self.cache and path.is_file():
+            before = json.loads(path.read_text())
+            over_seeds = any(r.seed is None for r in self.cache.values())
+            changed = [
+                f"{name}{'.' + k if k else ''}: {old!r} -> {new!r}"
+                for name in now
+                if name != "seeds" or over_seeds
+                for k, old, new in _differences(before.get(name), now[name])
+            ]
+            if changed:
+                raise ValueError(
+                    f"journal {str(self.journal)!r} was trained with other settings ({'; '.join(changed)}): "
+                    "resume with the same settings, or write to another folder"
+                )
+        atomic_write_text(path, json.dumps(now, indent=1, sort_keys=True) + "\n")
 
     def programs(self) -> dict[str, EvalResult]:
         """The final result of each program over all the run's seeds, by key (single-seed runs and the
@@ -228,3 +263,10 @@ def _groups(todo: list, size: int, workers: int) -> list[list]:
     for j in range(jobs):
         cuts.append(cuts[-1] + each + (j < extra))
     return [todo[a:b] for a, b in itertools.pairwise(cuts)]
+
+
+def _differences(old: Any, new: Any) -> list[tuple[str, Any, Any]]:
+    """``(key, old, new)`` for each key of two dicts whose values differ (``""`` for two unequal non-dicts)."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        return [(k, old.get(k), new.get(k)) for k in sorted(old.keys() | new.keys()) if old.get(k) != new.get(k)]
+    return [] if old == new else [("", old, new)]

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import json
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 FIDELITIES = ("full", "halving")
+RUN_ONLY = ("threads", "device", "compile")  # learner keys that say how a training runs, not what it trains
 
 
 @dataclass
@@ -74,6 +76,28 @@ class EvalSpec:
     baselines: dict[str, dict[str, Any]] = field(default_factory=dict)
     detail: bool = False
     task_object: Any = None
+
+    def settings(self) -> dict[str, Any]:
+        """What decides a result, as plain JSON data: every field but the learner's :data:`RUN_ONLY` keys,
+        ``detail`` and ``task_object`` (the journal's resume check, :class:`~revolverl.evaluation.Evaluator`).
+
+        Examples:
+            >>> spec = EvalSpec("mock", {}, {"name": "ppo", "frames": 512, "threads": 2}, seeds=[0])
+            >>> spec.settings()["algo"], spec.settings()["fidelity"]["kind"]
+            ({'name': 'ppo', 'frames': 512}, 'full')
+        """
+        data = {
+            "task": self.task,
+            "task_options": self.task_options,
+            "algo": {k: v for k, v in self.algo.items() if k not in RUN_ONLY},
+            "seeds": list(self.seeds),
+            "mode": self.mode,
+            "worst": self.worst,
+            "fidelity": asdict(self.fidelity),
+            "eval_episodes": self.eval_episodes,
+            "baselines": self.baselines,
+        }
+        return json.loads(json.dumps(data, default=str))  # tuples as lists: the form it is saved in
 
     def make_task(self) -> Any:
         """The :class:`~revolverl.tasks.Task` of the evaluations (what every job trains on)."""
