@@ -34,7 +34,7 @@ from revolverl.evaluation.records import EvalResult, RunRecord, cache_key, read_
 from revolverl.evaluation.spec import EvalSpec
 from revolverl.gp.program import RewardProgram
 from revolverl.runtime.backends import Backend, JobFailed
-from revolverl.runtime.files import atomic_write_text
+from revolverl.runtime.files import write_json
 from revolverl.runtime.journal import append_jsonl
 
 __all__ = ["Evaluator"]
@@ -121,7 +121,7 @@ class Evaluator:
                     f"journal {str(self.journal)!r} was trained with other settings ({'; '.join(changed)}): "
                     "resume with the same settings, or write to another folder"
                 )
-        atomic_write_text(path, json.dumps(now, indent=1, sort_keys=True) + "\n")
+        write_json(path, now)
 
     def programs(self) -> dict[str, EvalResult]:
         """The final result of each program over all the run's seeds, by key (single-seed runs and the
