@@ -193,4 +193,5 @@ def test_every_result_config_composes_into_its_plan(name: str):
         for mode, seeds in p.ablation.items():
             assert sorted(seeds) == list(r.ablation.gp_seeds)
             assert all(c["fitness"]["mode"] == mode for c in seeds.values())
-    assert p.evolves or p.evolved_from or p.ablation, "a result evolves, or compares another result's programs"
+    stages = (p.evolves, p.evolved_from, p.ablation, p.compare, p.dqn, p.sb3_dqn)
+    assert any(s for s in stages), "a result evolves, compares programs or trains given rewards"
