@@ -20,10 +20,9 @@ labels:
 compare:
   overrides: [seeds=5, eval_episodes=100, algo.frames=200000]
   rewards: [original, "expr:-1.0"]
-dqn:                       # our DQN with SB3's settings: lr 1e-4, target update every 10k frames
+dqn:                       # our DQN with SB3's settings (conf/algo/dqn_sb3.yaml): lr 1e-4, target update every 10k frames
   # (2500 gradient steps at one step per 4 frames), exploration over 10% of training, batch 32
-  overrides: [algo=dqn, seeds=5, eval_episodes=100, algo.frames=200000, algo.lr=1.0e-4, algo.target_update=2500,
-              algo.updates_per_batch=8, algo.exploration_fraction=0.1, algo.batch_size=32, algo.learning_starts=100]
+  overrides: [algo=dqn_sb3, seeds=5, eval_episodes=100, algo.frames=200000]
   rewards: [original, "expr:-1.0"]
 sb3_dqn:                   # stable-baselines3's DQN through EvolvedRewardWrapper (revolverl.api.sb3)
   frames: 100000

@@ -13,6 +13,5 @@ bounds: [0, null]
 labels:
   "expr:-1.0": "-1 per step (the paper's evolved)"
 dqn:
-  overrides: [algo=dqn, seeds=6, eval_episodes=100, algo.frames=500000, algo.lr=1.0e-4, algo.target_update=2500,
-              algo.updates_per_batch=8, algo.exploration_fraction=0.1, algo.batch_size=32, algo.learning_starts=100]
+  overrides: [algo=dqn_sb3, seeds=6, eval_episodes=100, algo.frames=500000]
   rewards: ["expr:-1.0"]
