@@ -2,10 +2,10 @@
 # Install everything into ./.venv (scripts/setup.sh) and run the lint and the test suite.
 # Extra arguments go to pytest, e.g. `bash scripts/test.sh -m slow` for the long learning checks.
 # Tests run in parallel (pytest-xdist), one worker per core up to 4; PYTEST_WORKERS=0 runs them
-# in this process (e.g. to debug one).
+# in this process (e.g. to debug one). The 20 slowest tests are listed at the end, to keep CI in budget.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 .venv/bin/ruff check .
 .venv/bin/ruff format --check .
-.venv/bin/python -m pytest -n "${PYTEST_WORKERS:-auto}" --maxprocesses 4 "$@"
+.venv/bin/python -m pytest -n "${PYTEST_WORKERS:-auto}" --maxprocesses 4 --durations=20 "$@"

@@ -216,6 +216,10 @@ def _evolve(tmp_path, *args, wait=True):
     return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
+def _timeless_journal(run_dir):
+    return [without_times(json.loads(x)) for x in (run_dir / "evaluations.jsonl").read_text().splitlines()]
+
+
 def _journal_keys(run_dir):
     return [r.key for r in read_journal(run_dir / "evaluations.jsonl")]
 
@@ -267,6 +271,7 @@ def test_evolve_multirun(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     runs = sorted(p.parent for p in tmp_path.glob("*/best_reward.json"))
     assert [p.name for p in runs] == ["0_mock_seed0", "1_mock_seed1"]
+    assert _timeless_journal(runs[0]) != _timeless_journal(runs[1])  # the recipe's seed reaches the search
 
 
 def test_ray_and_serial_give_the_same_journal(tmp_path):
@@ -305,14 +310,13 @@ def test_pool_workers_exit_when_the_evolve_process_is_killed(tmp_path):
 
 
 def test_same_config_and_seed_give_an_identical_journal(tmp_path):
-    runs = [tmp_path / "a", tmp_path / "b", tmp_path / "c"]
-    for run, seed in zip(runs, (4, 4, 5), strict=True):
-        proc = _evolve(run, "gp.generations=2", f"seed={seed}")
+    # that the seed matters is checked by test_evolve_multirun (seed=0,1 give different journals)
+    runs = [tmp_path / "a", tmp_path / "b"]
+    for run in runs:
+        proc = _evolve(run, "gp.generations=2", "seed=4")
         assert proc.returncode == 0, proc.stderr[-2000:]
-    a, b, c = ([without_times(json.loads(x)) for x in (r / "evaluations.jsonl").read_text().splitlines()]
-               for r in runs)  # fmt: skip
+    a, b = (_timeless_journal(r) for r in runs)
     assert a == b  # every program, key, per-seed figure and frame count, in the same order
-    assert a != c  # and the seed matters
     assert (runs[0] / "logbook.csv").read_text() == (runs[1] / "logbook.csv").read_text()
 
 
