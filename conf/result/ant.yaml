@@ -1,9 +1,9 @@
 # @package result
-# ant, optional: it may not fit the hour (paper: Fig. 2, Table II). python recipes/reproduce.py result=ant
+# ant (paper: Fig. 2, Table II); 1h43 measured, over the hour: the comparison alone is 63 min. python recipes/reproduce.py result=ant
 # Budget (ours): 3 GP seeds x 16 programs x 4 generations, population jobs (evaluator.batch=16) and
 #   successive halving, 1 seed x 30k PPO frames; comparison 5 seeds x 50k frames x 100 evaluation episodes,
-#   7 rewards (original, no_penalty, best evolved, LISR, EORP, ReLara, ROSA). Estimated ~60-90 min on the
-#   idle 2-core machine (100 evaluation episodes of up to 1000 steps cost about as much as the training).
+#   7 rewards (original, no_penalty, best evolved, LISR, EORP, ReLara, ROSA). Measured 2026-12-21 on the
+#   2-core machine: the evolves 40 min, the comparison 63 min (LISR and EORP 3-4 min a training).
 # Budget (paper): 50 programs x 100 generations x 10 seeds x 1M frames; comparison 50 seeds x 1M frames.
 name: ant
 env: ant
