@@ -20,8 +20,7 @@ labels:
 compare:
   overrides: [seeds=5, eval_episodes=100, algo.frames=200000]
   rewards: [original, "expr:-1.0"]
-dqn:                       # our DQN with SB3's settings (conf/algo/dqn_sb3.yaml): lr 1e-4, target update every 10k frames
-  # (2500 gradient steps at one step per 4 frames), exploration over 10% of training, batch 32
+dqn:                       # our DQN with SB3's settings (they live in conf/algo/dqn_sb3.yaml)
   overrides: [algo=dqn_sb3, seeds=5, eval_episodes=100, algo.frames=200000]
   rewards: [original, "expr:-1.0"]
 sb3_dqn:                   # stable-baselines3's DQN through EvolvedRewardWrapper (revolverl.api.sb3)
