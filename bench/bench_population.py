@@ -7,7 +7,8 @@ value coefficient 0.5, grad-norm 0.5, 64x64 tanh MLPs, observation normalisation
 thread (``--threads``). Prints the aggregate training frames per second (all learners' frames over the
 wall time, set-up included) of each and the ratio population / sequential last. For a
 MuJoCo task it also measures the raw physics rate (``mj_step`` of ``frame_skip`` substeps on
-the task's model, one core, times the cores) and prints the population's share of it;
+the task's model, one core, times the cores) before and after each timed span, and prints the
+population's share of the mean of the two rates around it;
 ``--profile`` times the population's phases (physics, vectorised step, resets, policy,
 update) with wall-clock timers around them. ``--compile`` trains with ``algo.compile`` (its
 compilation is part of the set-up time, from torch's on-disk cache after a first run).
@@ -252,22 +253,31 @@ def main() -> None:
     if args.sequential_runs > 0:
         seq = sequential_fps(args, args.sequential_runs)
         print(f"RevolveRL ppo.train, sequential: {seq:9.0f} frames/s  ({args.sequential_runs} runs)")
+    from revolverl.tasks.mujoco import MujocoTask
+
+    task = make_task(args)
+    mujoco = isinstance(task, MujocoTask)
+    # the raw rate before and after each span: this VM's speed drifts by 20% within minutes, so a span's
+    # share is taken against the mean of the two rates around it
+    raw = [raw_physics_rate(task)] if mujoco else []
     pop = population_fps(args)
     print(f"RevolveRL population (K={args.k}):   {pop:9.0f} frames/s")
+    if mujoco:
+        raw.append(raw_physics_rate(task))
     if args.processes > 1:
         side = processes_fps(args)
         print(f"RevolveRL {args.processes} populations (K={args.k // args.processes} each), side by side: "
               f"{side:9.0f} frames/s")  # fmt: skip
-    task = make_task(args)
-    from revolverl.tasks.mujoco import MujocoTask
-
-    if isinstance(task, MujocoTask):
-        raw, cores = raw_physics_rate(task), os.cpu_count() or 1
+        if mujoco:
+            raw.append(raw_physics_rate(task))
+    if mujoco:
+        cores = os.cpu_count() or 1
         kind = "batched" if task.simulator == "mujoco" else "gymnasium"
-        print(f"raw mj_step rate: {raw:9.0f} env steps/s on one core, x {cores} cores = {raw * cores:.0f}; "
-              f"population at {pop / (raw * cores):.1%} of it ({kind} physics)")  # fmt: skip
+        print(f"raw mj_step rate, env steps/s on one core, before and after each span: "
+              f"{', '.join(f'{r:.0f}' for r in raw)}; x {cores} cores")  # fmt: skip
+        print(f"population at {pop / (np.mean(raw[:2]) * cores):.1%} of it ({kind} physics)")
         if args.processes > 1:
-            print(f"{args.processes} populations side by side at {side / (raw * cores):.1%} of it")
+            print(f"{args.processes} populations side by side at {side / (np.mean(raw[1:]) * cores):.1%} of it")
     if args.profile:
         timer = PhaseTimer()
         t0 = time.perf_counter()

@@ -328,3 +328,34 @@ def test_compiled_step_matches_the_eager_one(name):
     assert moved > 1e-3  # the update moved the weights (12 Adam steps of lr 3e-4)
     for a, b in zip(weights[True], weights[False], strict=True):
         torch.testing.assert_close(a, b, rtol=0, atol=1e-5)
+
+
+def test_sample_draws_what_dist_sample_draws_and_compiles_to_the_same_draws():
+    """``BatchedActorCritic.sample`` gives ``dist.sample()``'s bits; the compiled rollout step, the same draws.
+
+    Under ``algo.compile`` the rollout's continuous sampling is a compiled graph; its noise comes from
+    torch's generator, so from one seed both paths draw the same numbers (up to rounding).
+    """
+    task = tasks.get("hopper")
+    spec = make_env(task, num_envs=4).action_spec
+    torch.manual_seed(0)
+    net = BatchedActorCritic([make_actor_critic(task.obs_dim, spec, 0) for _ in range(2)])
+    obs = 3 * torch.randn(2, 5, task.obs_dim)
+    net.update_norm(obs)
+    with torch.no_grad():
+        torch.manual_seed(1)
+        dist = net.dist(net.norm(obs))
+        want = dist.sample()
+        want_log_prob = dist.log_prob(want)
+        torch.manual_seed(1)
+        got, got_log_prob = net.sample(obs)
+    assert torch.equal(got, want) and torch.equal(got_log_prob, want_log_prob)
+    acts = {}
+    for compiled in (False, True):
+        core = PPOCore(net, PPOConfig(frames_per_batch=64, num_envs=4, minibatch_size=32, compile=compiled))
+        torch.manual_seed(2)
+        acts[compiled] = core.act(obs)
+        assert acts[compiled][0].shape == (2, 5, spec.shape[-1]) and acts[compiled][1].shape == (2, 5)
+    torch.testing.assert_close(acts[True][0], acts[False][0], rtol=0, atol=1e-6)
+    torch.testing.assert_close(acts[True][1], acts[False][1], rtol=1e-5, atol=1e-5)
+    assert not torch.equal(acts[False][0], got)  # another seed, other draws: the seed is what they share

@@ -9,7 +9,7 @@ and the population trainer (:mod:`revolverl.rl.population`):
   advantages (TorchRL's ``generalized_advantage_estimate``), epochs of minibatch steps of the
   clipped loss with per-learner advantage standardisation, gradient-norm clipping and Adam
   moments (one Adam over the stacked tensors is K Adams: it is elementwise), then the
-  observation statistics' update.
+  observation statistics' update; and the rollout's sampling (:meth:`PPOCore.act`).
 
 The loss is the sum of the learners' losses, so each learner's gradient is its own.
 """
@@ -76,9 +76,10 @@ class PPOCore:
         self.params = net.parameters()
         self.optim = torch.optim.Adam(self.params, lr=cfg.lr, eps=1e-5, fused=True)
         self.clip = (math.log1p(-cfg.clip_epsilon), math.log1p(cfg.clip_epsilon))
-        # algo.compile: loss, backward and clipping as one graph. The cache is per process and shared by
-        # every core of the same shapes; a second K makes the learner dimension dynamic (one more compile)
-        self._grads = None
+        # algo.compile: loss, backward and clipping as one graph, and the rollout's continuous sampling as
+        # another. The cache is per process and shared by every core of the same shapes; a second K makes
+        # the learner dimension dynamic (one more compile)
+        self._grads, self._sample = None, net.sample
         if getattr(cfg, "compile", False):
             import torch._inductor.config as inductor
 
@@ -87,7 +88,24 @@ class PPOCore:
             # A TORCHINDUCTOR_COMPILE_THREADS the user set wins
             if "TORCHINDUCTOR_COMPILE_THREADS" not in os.environ:
                 inductor.compile_threads = 1
-            self._grads = torch.compile(self._clipped_grads)
+            # tanh as 2 / (1 + exp(-2x)) - 1: Sleef's vectorised tanh costs 4x a sigmoid on AVX2 (a quarter
+            # of the compiled step at Hopper's K = 8 shapes); the two differ by about 1e-7 (bench/README.md)
+            options = {"cpp.use_decompose_tanh": True}
+            self._grads = torch.compile(self._clipped_grads, options=options)
+            if not net.discrete:  # a categorical draw stays eager: its noise is not an argument
+                self._sample = torch.compile(net.sample, options=options)
+
+    @torch.no_grad()
+    def act(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The rollout's actions at raw observations ``[K, N, D]`` and their log-probabilities ``[K, N]``.
+
+        :meth:`BatchedActorCritic.sample`, compiled under ``algo.compile`` (continuous actions). The
+        noise is drawn here from torch's generator, so both paths draw the same numbers.
+        """
+        if self.net.discrete:
+            return self._sample(obs)
+        noise = torch.randn(*obs.shape[:-1], self.net.log_scale.shape[-1], device=obs.device)
+        return self._sample(obs, noise)
 
     def set_lr(self, progress: float) -> None:
         """The learning rate at ``progress`` (the fraction of the budget done): ``cfg.lr``, linearly

@@ -207,6 +207,24 @@ class BatchedActorCritic:
         scale = None if self.discrete else self.log_scale.unsqueeze(1).expand_as(out).exp().clamp_min(1e-4)
         return action_dist(self.discrete, out, scale, self.low, self.high)
 
+    def sample(self, obs: torch.Tensor, noise: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """Actions drawn at raw observations ``[K, N, D]`` and their log-probabilities ``[K, N]``.
+
+        A continuous action is the TanhNormal's transforms of ``noise * scale + loc``, which is how
+        ``dist.sample()`` draws it: with ``noise`` from the same generator, the same bits. ``noise`` (the
+        standard normal draws ``[K, N, A]``; default: drawn here) is an argument so that a compiled
+        ``sample`` draws from torch's generator, not Inductor's. Discrete actions: ``dist.sample()``.
+        """
+        dist = self.dist(self.norm(obs))
+        if self.discrete:
+            action = dist.sample()
+        else:
+            normal = dist.base_dist.base_dist  # TransformedDistribution(Independent(Normal(loc, scale)), transforms)
+            action = (torch.randn_like(normal.loc) if noise is None else noise) * normal.scale + normal.loc
+            for t in dist.transforms:
+                action = t(action)
+        return action, dist.log_prob(action)
+
     @torch.no_grad()
     def write_into(self, k: int, ac: ActorCritic) -> ActorCritic:
         """Copy learner ``k``'s weights and statistics into ``ac`` (a module of the same shape); return it."""
@@ -261,15 +279,15 @@ class CollectorPolicy(TensorDictModuleBase):
         with torch.no_grad():
             obs = tensordict.get("observation")
             lead = obs.shape[:-1]
-            dist = self.net.dist(self.net.norm(obs.reshape(1, -1, obs.shape[-1])))
+            obs = obs.reshape(1, -1, obs.shape[-1])
             if interaction_type() == InteractionType.RANDOM:
-                action = dist.sample()
-            elif self.net.discrete:
-                action = dist.mode
+                action, log_prob = self.net.sample(obs)
             else:
-                action = dist.deterministic_sample
+                dist = self.net.dist(self.net.norm(obs))
+                action = dist.mode if self.net.discrete else dist.deterministic_sample
+                log_prob = dist.log_prob(action)
             tensordict.set("action", action.reshape(*lead, *action.shape[2:]))
-            tensordict.set("action_log_prob", dist.log_prob(action).reshape(lead))
+            tensordict.set("action_log_prob", log_prob.reshape(lead))
         return tensordict
 
 

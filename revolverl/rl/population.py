@@ -161,7 +161,7 @@ def _train(
     running = torch.zeros(k, e, dtype=torch.float64, device=dev)  # program return of each sub-env's episode
     obs = env.reset().get("observation")
     for it in range(start, stop):
-        batch, obs = _rollout(env, net, obs, k, steps, used)
+        batch, obs = _rollout(env, core, obs, k, steps, used)
         # each learner's reward, from its own program on its own slice (one call per learner per batch)
         reward = rewards(specs, batch["reward"], batch.get("penalty"), batch["features"])  # [K, E, T]
         done = batch["done"]
@@ -195,7 +195,7 @@ def _resume_iteration(resume: list[dict[str, Any]] | None, k: int) -> int:
 
 @torch.no_grad()
 def _rollout(
-    env: TaskEnv, net: BatchedActorCritic, obs: torch.Tensor, k: int, steps: int, features: list[str]
+    env: TaskEnv, core: PPOCore, obs: torch.Tensor, k: int, steps: int, features: list[str]
 ) -> tuple[dict, torch.Tensor]:
     """``steps`` lean steps of all sub-envs; the batch as ``[K, E, T, ...]`` tensors, and the next observations."""
     n = env.num_envs
@@ -207,11 +207,10 @@ def _rollout(
     rec: dict[str, list[torch.Tensor]] = {m: [] for m in ("obs", "action", "log_prob", "next_obs", *keys)}
     feats: dict[str, list[torch.Tensor]] = {f: [] for f in features}
     for _ in range(steps):
-        dist = net.dist(net.norm(obs.reshape(k, e, -1)))
-        action = dist.sample()
+        action, log_prob = core.act(obs.reshape(k, e, -1))
         rec["obs"].append(obs)
         rec["action"].append(action.reshape(n, *action.shape[2:]))
-        rec["log_prob"].append(dist.log_prob(action).reshape(n))
+        rec["log_prob"].append(log_prob.reshape(n))
         out, next_obs = env.step_and_reset(rec["action"][-1])
         rec["next_obs"].append(out.get("observation"))
         for mine, theirs in keys.items():

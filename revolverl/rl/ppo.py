@@ -46,9 +46,11 @@ class PPOConfig:
         threads: torch intra-op threads (1: small MLPs gain nothing from more, and several
             runs side by side would oversubscribe the cores); 0 leaves torch's default.
         device: where networks and envs live: ``cpu``, ``cuda``, ``cuda:i`` (checked against this machine).
-        compile: each minibatch step's loss, gradient and clipping as one ``torch.compile`` graph (ours:
-            off). 30-40% less update time on the K = 16 Hopper shapes (``bench/README.md``), for
-            20-40 s of compilation per process and shape; not bit-identical to the eager step.
+        compile: each minibatch step's loss, gradient and clipping as one ``torch.compile`` graph, and
+            a population's continuous sampling as another, both with Inductor's decomposed tanh (ours:
+            off). About half the update's and the sampling's time on the Hopper shapes
+            (``bench/README.md``), for 20-40 s of compilation per process and shape (a few seconds from
+            the on-disk cache); not bit-identical to the eager path (~1e-7).
     """
 
     frames: int = 1_000_000
