@@ -214,6 +214,16 @@ class BatchedActorCritic:
         ``dist.sample()`` draws it: with ``noise`` from the same generator, the same bits. ``noise`` (the
         standard normal draws ``[K, N, A]``; default: drawn here) is an argument so that a compiled
         ``sample`` draws from torch's generator, not Inductor's. Discrete actions: ``dist.sample()``.
+
+        Examples:
+            >>> import torch
+            >>> from torchrl.data import Bounded
+            >>> from revolverl.rl.networks import make_actor_critic
+            >>> spec = Bounded(-torch.ones(5, 3), torch.ones(5, 3), shape=(5, 3))  # 5 envs, 3 action dims
+            >>> net = BatchedActorCritic([make_actor_critic(4, spec, 0) for _ in range(2)])
+            >>> action, log_prob = net.sample(torch.randn(2, 5, 4))
+            >>> action.shape, log_prob.shape, bool(action.abs().max() <= 1)
+            (torch.Size([2, 5, 3]), torch.Size([2, 5]), True)
         """
         dist = self.dist(self.norm(obs))
         if self.discrete:
