@@ -358,4 +358,4 @@ def test_sample_draws_what_dist_sample_draws_and_compiles_to_the_same_draws():
         assert acts[compiled][0].shape == (2, 5, spec.shape[-1]) and acts[compiled][1].shape == (2, 5)
     torch.testing.assert_close(acts[True][0], acts[False][0], rtol=0, atol=1e-6)
     torch.testing.assert_close(acts[True][1], acts[False][1], rtol=1e-5, atol=1e-5)
-    assert not torch.equal(acts[False][0], got)  # another seed, other draws: the seed is what they share
+    assert not torch.equal(acts[False][0], got)  # seed 2 draws other actions: the match comes from the shared noise

@@ -48,9 +48,9 @@ class PPOConfig:
         device: where networks and envs live: ``cpu``, ``cuda``, ``cuda:i`` (checked against this machine).
         compile: each minibatch step's loss, gradient and clipping as one ``torch.compile`` graph, and
             a population's continuous sampling as another, both with Inductor's decomposed tanh (ours:
-            off). About half the update's and the sampling's time on the Hopper shapes
-            (``bench/README.md``), for 20-40 s of compilation per process and shape (a few seconds from
-            the on-disk cache); not bit-identical to the eager path (~1e-7).
+            off). On the Hopper shapes the update takes less than half of the eager time and the
+            sampling a third (``bench/README.md``), for 20-40 s of compilation per process and shape (a
+            few seconds from the on-disk cache); not bit-identical to the eager path (~1e-7).
     """
 
     frames: int = 1_000_000
