@@ -66,8 +66,11 @@ def test_core_loss_equals_clip_ppo_loss(name, entropy):
     g_ref = torch.autograd.grad(theirs(), _ordered(ac))
     torch.manual_seed(0)
     g_core = torch.autograd.grad(ours(), net.parameters())
+    # a weight is stacked as [K, in, out] (nn.Linear's transposed). Taxi's one-hot gradient is a scatter of rows,
+    # not the dense one-hot's matmul: another summation order, ~1e-6 apart on its small entries (the largest: ~20)
+    atol = 1e-6 if task.obs_categories else 1e-7
     for a, b in zip(g_ref, g_core, strict=True):
-        torch.testing.assert_close(b.reshape(a.shape), a, rtol=1e-5, atol=1e-7)
+        torch.testing.assert_close(b[0].T if a.ndim == 2 else b.reshape(a.shape), a, rtol=1e-5, atol=atol)
 
 
 def test_running_norm_matches_numpy():

@@ -4,7 +4,7 @@ One set of kernels, called by the collector-driven :class:`~revolverl.rl.ppo.PPO
 and the population trainer (:mod:`revolverl.rl.population`):
 
 * :class:`~revolverl.rl.networks.BatchedActorCritic`: the K learners' networks as stacked
-  tensors ``[K, out, in]``, applied with ``torch.baddbmm``, with per-learner observation statistics;
+  tensors ``[K, in, out]``, applied with ``torch.baddbmm``, with per-learner observation statistics;
 * :class:`PPOCore`: one PPO iteration on a ``[K, E, T]`` batch: the learning-rate schedule,
   advantages (TorchRL's ``generalized_advantage_estimate``), epochs of minibatch steps of the
   clipped loss with per-learner advantage standardisation, gradient-norm clipping and Adam
@@ -154,8 +154,10 @@ class PPOCore:
         self.optim.step()
 
     def _clip_coef(self, grads: list[torch.Tensor]) -> torch.Tensor:
-        # clip_grad_norm_ per learner: the factor [K] of each learner's gradients
-        norm = torch.stack([g.reshape(g.shape[0], -1).pow(2).sum(1) for g in grads]).sum(0).sqrt()
+        # clip_grad_norm_ per learner (a norm of the per-tensor norms, as it computes): the factor [K] of each
+        # learner's gradients
+        norms = torch.stack([torch.linalg.vector_norm(g.reshape(g.shape[0], -1), dim=1) for g in grads])
+        norm = torch.linalg.vector_norm(norms, dim=0)
         return (self.cfg.max_grad_norm / (norm + 1e-6)).clamp(max=1.0)
 
     def _clipped_grads(self, params: list[torch.Tensor], *minibatch: torch.Tensor | OneHot) -> list[torch.Tensor]:

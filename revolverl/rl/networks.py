@@ -129,9 +129,12 @@ class BatchedActorCritic:
             return torch.stack([t.detach() for t in tensors]).to(device).requires_grad_(True)
 
         def layers(bodies: list[nn.Module]) -> list[tuple[torch.Tensor, torch.Tensor]]:
+            # weights stored as [K, in, out] (nn.Linear's transposed): the weight gradient that baddbmm's
+            # backward computes then has the parameter's own memory layout, with no transposing copy into
+            # .grad (Humanoid's 348-wide first layers: 0.8 of a 6 ms minibatch step, bench/README.md)
             per = [_linears(b) for b in bodies]
             return [
-                (stack([p[i].weight for p in per]), stack([p[i].bias.unsqueeze(0) for p in per]))
+                (stack([p[i].weight.T for p in per]), stack([p[i].bias.unsqueeze(0) for p in per]))
                 for i in range(len(per[0]))
             ]
 
@@ -191,8 +194,7 @@ class BatchedActorCritic:
 
     def _mlp(self, z: torch.Tensor | OneHot, layers: list[tuple[torch.Tensor, torch.Tensor]]) -> torch.Tensor:
         for i, (w, b) in enumerate(layers):
-            wt = w.transpose(1, 2)
-            z = one_hot_linear(z, wt, b) if isinstance(z, OneHot) else torch.baddbmm(b, z, wt)
+            z = one_hot_linear(z, w, b) if isinstance(z, OneHot) else torch.baddbmm(b, z, w)
             if i < len(layers) - 1:
                 z = self.act(z)
         return z
@@ -240,7 +242,7 @@ class BatchedActorCritic:
         """Copy learner ``k``'s weights and statistics into ``ac`` (a module of the same shape); return it."""
         for layers, body in ((self.policy, ac.policy_body), (self.value, ac.value_body)):
             for (w, b), lin in zip(layers, _linears(body), strict=True):
-                lin.weight.copy_(w[k])
+                lin.weight.copy_(w[k].T)
                 lin.bias.copy_(b[k, 0])
         if self.log_scale is not None:
             ac.policy_body[1].state_independent_scale.copy_(self.log_scale[k])
@@ -255,7 +257,7 @@ class BatchedActorCritic:
         """Copy ``ac``'s weights and statistics into learner ``k`` (the inverse of :meth:`write_into`)."""
         for layers, body in ((self.policy, ac.policy_body), (self.value, ac.value_body)):
             for (w, b), lin in zip(layers, _linears(body), strict=True):
-                w[k].copy_(lin.weight)
+                w[k].copy_(lin.weight.T)
                 b[k, 0].copy_(lin.bias)
         if self.log_scale is not None:
             self.log_scale[k].copy_(ac.policy_body[1].state_independent_scale)
