@@ -10,8 +10,11 @@ MuJoCo task it also measures the raw physics rate (``mj_step`` of ``frame_skip``
 the task's model, one core, times the cores) before and after each timed span, and prints the
 population's share of the mean of the two rates around it;
 ``--profile`` times the population's phases (physics, vectorised step, resets, policy,
-update) with wall-clock timers around them. ``--compile`` trains with ``algo.compile`` (its
-compilation is part of the set-up time, from torch's on-disk cache after a first run).
+update) with wall-clock timers around them. ``--compile`` trains with ``algo.compile``.
+``--warmup`` frames per learner (default: one rollout's with ``--compile``, else none) are
+trained first in each timing process, with the same shapes and untimed, so that a span measures
+the steady state an evolve's long-lived workers see, not the compilation; the warm-up's wall time
+is printed.
 
     python bench/bench_population.py [--k 16] [--frames 24576] [--task cartpole|hopper] [--sb3] [--profile]
     python bench/bench_population.py --task hopper --k 16 --frames 8192 --num-envs 16 \
@@ -45,11 +48,11 @@ def make_task(args: argparse.Namespace):
     return tasks.get(args.task, **kw)
 
 
-def config(args: argparse.Namespace):
+def config(args: argparse.Namespace, frames: int | None = None):
     from revolverl.rl import PPOConfig
 
     return PPOConfig(
-        frames=args.frames,
+        frames=args.frames if frames is None else frames,
         frames_per_batch=args.frames_per_batch,
         num_envs=args.num_envs,
         minibatch_size=args.minibatch_size,
@@ -69,11 +72,25 @@ def population_fps(args: argparse.Namespace) -> float:
     return frames / (end - start)
 
 
+_BARRIER = None  # --processes: every process ends its warm-up before any starts its span
+
+
+def _set_barrier(barrier) -> None:
+    global _BARRIER
+    _BARRIER = barrier
+
+
 def _population_span(args: argparse.Namespace) -> tuple[int, float, float]:
     # one process of --processes: its frames and (start, end) on the shared wall clock
     from revolverl.rl.population import train_population
 
     torch.set_num_threads(args.threads)
+    if args.warmup:
+        t0 = time.time()
+        train_population(make_task(args), ["original"] * args.k, config(args, args.warmup), list(range(args.k)))
+        print(f"  warm-up, K={args.k}, {args.warmup} frames per learner (untimed): {time.time() - t0:.1f} s")
+    if _BARRIER is not None:
+        _BARRIER.wait()
     t0 = time.time()
     res = train_population(make_task(args), ["original"] * args.k, config(args), list(range(args.k)))
     return sum(r.frames for r in res), t0, time.time()
@@ -86,7 +103,10 @@ def processes_fps(args: argparse.Namespace) -> float:
     from concurrent.futures import ProcessPoolExecutor
 
     part = argparse.Namespace(**{**vars(args), "k": args.k // args.processes})
-    with ProcessPoolExecutor(args.processes, mp_context=mp.get_context("spawn")) as pool:
+    ctx = mp.get_context("spawn")
+    with ProcessPoolExecutor(
+        args.processes, mp_context=ctx, initializer=_set_barrier, initargs=(ctx.Barrier(args.processes),)
+    ) as pool:
         spans = list(pool.map(_population_span, [part] * args.processes))
     return sum(f for f, _, _ in spans) / (max(e for _, _, e in spans) - min(s for _, s, _ in spans))
 
@@ -180,6 +200,8 @@ def sequential_fps(args: argparse.Namespace, runs: int) -> float:
     from revolverl import tasks
     from revolverl.rl import train
 
+    if args.warmup:
+        train(tasks.get(args.task), "original", config(args, args.warmup), seed=runs)
     t0 = time.perf_counter()
     frames = sum(train(tasks.get(args.task), "original", config(args), seed=s).frames for s in range(runs))
     return frames / (time.perf_counter() - t0)
@@ -241,7 +263,15 @@ def main() -> None:
     )
     ap.add_argument("--compile", action="store_true", help="algo.compile: the PPO step as one torch.compile graph")
     ap.add_argument("--profile", action="store_true", help="time the population's phases (a second run)")
+    ap.add_argument(
+        "--warmup",
+        type=int,
+        default=None,
+        help="frames per learner trained untimed first (default: --frames-per-batch with --compile, else 0)",
+    )
     args = ap.parse_args()
+    if args.warmup is None:
+        args.warmup = args.frames_per_batch if args.compile else 0
     if args.sb3 and args.sequential_runs < 1:
         ap.error("--sb3 times SB3 over --sequential-runs runs: give at least 1")
     torch.set_num_threads(args.threads)
@@ -282,7 +312,7 @@ def main() -> None:
         timer = PhaseTimer()
         t0 = time.perf_counter()
         try:
-            population_fps(args)
+            population_fps(argparse.Namespace(**{**vars(args), "warmup": 0}))  # warm from the first run
         finally:
             timer.restore()
         wall = time.perf_counter() - t0
