@@ -8,13 +8,14 @@ scored by F_train + F_post, through the evaluator:
 * peer: ``evaluator.batch=1`` (one training per job, the paper's way) on gymnasium Taxi-v4
   (``native=False``), the ``processes`` backend with ``--workers`` workers;
 * ours: ``evaluator.batch=<programs x seeds>`` over the same workers (one population job
-  per worker) on the native batched Taxi env.
+  per worker) on the native batched Taxi env, on ``--device`` (``algo.device``; the peer stays
+  on the CPU, where per-program gymnasium runs belong).
 
 Prints both wall times and the speed-up last (the issue's target: at least 20x at 16
 programs x 2 seeds x 200k frames, which takes the peer about an hour on 2 cores; smaller
 ``--frames`` give a quicker estimate).
 
-    python bench/bench_generation.py [--programs 16] [--seeds 2] [--frames 200000] [--workers 2]
+    python bench/bench_generation.py [--programs 16] [--seeds 2] [--frames 200000] [--workers 2] [--device cuda]
 """
 
 from __future__ import annotations
@@ -46,9 +47,11 @@ def programs(n: int) -> list[RewardProgram]:
     return list(out.values())
 
 
-def generation(progs: list[RewardProgram], native: bool, batch: int, args: argparse.Namespace) -> tuple[float, list]:
-    spec = EvalSpec(task="taxi", task_options={"native": native}, algo={**TAXI_PPO, "frames": args.frames},
-                    seeds=list(range(args.seeds)))  # fmt: skip
+def generation(
+    progs: list[RewardProgram], native: bool, batch: int, args: argparse.Namespace, device: str = "cpu"
+) -> tuple[float, list]:
+    algo = {**TAXI_PPO, "frames": args.frames, "device": device}
+    spec = EvalSpec(task="taxi", task_options={"native": native}, algo=algo, seeds=list(range(args.seeds)))
     evaluator = Evaluator(spec, "processes", workers=args.workers, batch=batch)
     t0 = time.perf_counter()
     try:
@@ -64,17 +67,19 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--frames", type=int, default=200_000)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--device", default="cpu", help="algo.device of the population jobs (e.g. cuda)")
     args = ap.parse_args()
     progs = programs(args.programs)
     learners = len(progs) * args.seeds
     batch = math.ceil(learners / args.workers)  # one population job per worker
-    print(f"taxi: {len(progs)} programs x {args.seeds} seeds x {args.frames} frames, {args.workers} workers")
+    print(f"taxi: {len(progs)} programs x {args.seeds} seeds x {args.frames} frames, {args.workers} workers, "
+          f"population jobs on {args.device}")  # fmt: skip
     peer, peer_results = generation(progs, native=False, batch=1, args=args)
     failed = sum(r.error is not None for r in peer_results)
     print(f"per-program runs, gymnasium Taxi-v4: {peer:8.1f} s  (failed: {failed})")
-    ours, our_results = generation(progs, native=True, batch=batch, args=args)
+    ours, our_results = generation(progs, native=True, batch=batch, args=args, device=args.device)
     failed = sum(r.error is not None for r in our_results)
-    print(f"population jobs (batch {batch}), native:  {ours:8.1f} s  (failed: {failed})")
+    print(f"population jobs (batch {batch}), native, {args.device}:  {ours:8.1f} s  (failed: {failed})")
     best = max(r.fitness for r in our_results), max(r.fitness for r in peer_results)
     print(f"best fitness: population {best[0]:.2f}, per-program {best[1]:.2f}")
     print(f"speed-up (per-program / population wall time): {peer / ours:.2f}x  (target >= 20x)")

@@ -272,6 +272,8 @@ def main() -> None:
     args = ap.parse_args()
     if args.warmup is None:
         args.warmup = args.frames_per_batch if args.compile else 0
+    if args.warmup < 0:
+        ap.error(f"--warmup={args.warmup}: frames per learner, 0 (none) or more")
     if args.sb3 and args.sequential_runs < 1:
         ap.error("--sb3 times SB3 over --sequential-runs runs: give at least 1")
     torch.set_num_threads(args.threads)

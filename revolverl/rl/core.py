@@ -259,7 +259,8 @@ class PPOCore:
         )  # fmt: skip
 
     def moments(self, j: int) -> dict[str, Any]:
-        """Learner ``j``'s Adam state (its slices of the stacked moments, the shared step count)."""
+        """Learner ``j``'s Adam state (its slices of the stacked moments, in the parameters' stacked layout,
+        and the shared step count): what :meth:`load_moments` reads back."""
         states = [self.optim.state.get(p, {}) for p in self.params]
         if not states or not states[0]:  # no step taken yet
             return {"step": 0.0, "exp_avg": None, "exp_avg_sq": None}

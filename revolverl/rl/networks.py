@@ -131,7 +131,7 @@ class BatchedActorCritic:
         def layers(bodies: list[nn.Module]) -> list[tuple[torch.Tensor, torch.Tensor]]:
             # weights stored as [K, in, out] (nn.Linear's transposed): the weight gradient that baddbmm's
             # backward computes then has the parameter's own memory layout, with no transposing copy into
-            # .grad (Humanoid's 348-wide first layers: 0.8 of a 6 ms minibatch step, bench/README.md)
+            # .grad (Humanoid's 348-wide first layers: 0.8 ms of a 6 ms minibatch step, bench/README.md)
             per = [_linears(b) for b in bodies]
             return [
                 (stack([p[i].weight.T for p in per]), stack([p[i].bias.unsqueeze(0) for p in per]))
@@ -155,7 +155,8 @@ class BatchedActorCritic:
             self.clip, self.eps = ac0.norm.clip, ac0.norm.eps
 
     def parameters(self) -> list[torch.Tensor]:
-        """The stacked trainable tensors, each with a leading K dim."""
+        """The stacked trainable tensors, each with a leading K dim: per layer its weight ``[K, in, out]``
+        (``nn.Linear``'s transposed) and bias ``[K, 1, out]``, policy then value; the log-scale last."""
         out = [t for layer in self.policy + self.value for t in layer]
         return out + ([self.log_scale] if self.log_scale is not None else [])
 
