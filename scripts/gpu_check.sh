@@ -4,8 +4,8 @@
 # device tool's) or ./gpu_check/, and a step that fails or overruns its limit does not stop the next.
 #
 # With the device tool: `bash scripts/gpu_wheels.sh` here first (the packages its machines lack, 30 MB),
-# then run `bash scripts/gpu_check.sh` there with carry [".whl"] and timeout_s 540 (the steps' limits
-# add up to 510 s; the 15 minutes of device time then leave room for the machine's start, not a rerun).
+# then run `bash scripts/gpu_check.sh` there with carry [".whl"] and timeout_s 480 (the steps' limits
+# add up to 420 s; 15 minutes of device time hold the machine's start and one such run, not two).
 # Elsewhere: `bash scripts/gpu_check.sh` in an installed checkout (.venv, or PYTHON=...).
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -31,12 +31,12 @@ step() {  # step NAME SECONDS COMMAND...: run it under a time limit, its output 
   timeout "$limit" "$@" 2>&1 | tee "$out/$name.log"
   echo "=== $name: exit ${PIPESTATUS[0]} $(date +%T)"
 }
-step cuda_tests 180 "$py" -m pytest -q -p no:cacheprovider -k "cuda or compile" \
+step cuda_tests 150 "$py" -m pytest -q -p no:cacheprovider -k "cuda or compile" \
   tests/test_population.py tests/test_native_envs.py tests/test_compile.py
-step population_cartpole 60 "$py" bench/bench_population.py --task cartpole --k 16 --frames 24576 \
+step population_cartpole 45 "$py" bench/bench_population.py --task cartpole --k 16 --frames 24576 \
   --sequential-runs 1 --device cuda
-step population_hopper 120 "$py" bench/bench_population.py --task hopper --k 16 --frames 8192 --num-envs 16 \
+step population_hopper 90 "$py" bench/bench_population.py --task hopper --k 16 --frames 8192 --num-envs 16 \
   --frames-per-batch 2048 --minibatch-size 64 --sequential-runs 1 --device cuda
-step population_hopper_cpu 60 "$py" bench/bench_population.py --task hopper --k 16 --frames 8192 --num-envs 16 \
+step population_hopper_cpu 45 "$py" bench/bench_population.py --task hopper --k 16 --frames 8192 --num-envs 16 \
   --frames-per-batch 2048 --minibatch-size 64 --sequential-runs 0
 step generation 90 "$py" bench/bench_generation.py --programs 8 --seeds 2 --frames 20000 --workers 8 --device cuda
