@@ -5,7 +5,8 @@
 # Usage: bash scripts/gpu_wheels.sh  (then carry .whl; gpu_check.sh installs it)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-grep -qxF '/.whl/' .git/info/exclude 2>/dev/null || echo '/.whl/' >> "$(git rev-parse --git-path info/exclude)"
+exclude="$(git rev-parse --git-path info/exclude)"  # .whl/ stays out of git (the device tool carries it)
+grep -qxF '/.whl/' "$exclude" 2>/dev/null || echo '/.whl/' >> "$exclude"
 py=.venv/bin/python
 names="torchrl tensordict pyvers hoptorch orjson gymnasium farama-notifications mujoco mujoco-core mujoco-studio
 mujoco-studio-wasm glfw pyopengl deap moocore cffi pycparser platformdirs hydra-core omegaconf
