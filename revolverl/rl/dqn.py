@@ -43,8 +43,10 @@ class DQNConfig:
 
     Attributes:
         frames: environment steps of one training run.
-        num_envs: sub-envs stepped together; ``frames_per_batch`` frames are collected
-            between rounds of ``updates_per_batch`` gradient steps.
+        num_envs: sub-envs stepped together.
+        frames_per_batch, updates_per_batch: ``frames_per_batch`` frames (over all envs) are
+            collected between rounds of ``updates_per_batch`` gradient steps (32 and 4: one gradient
+            step per 8 frames).
         buffer_size, batch_size, learning_starts: replay buffer capacity, minibatch size,
             frames collected before the first update.
         lr, gamma, max_grad_norm: Adam step size, discount, gradient-norm clip.

@@ -3,11 +3,12 @@
 A user's env joins by a YAML file (:mod:`revolverl.tasks.custom`: ``env.task`` in ``conf/env/<name>.yaml``),
 by :func:`register` (a :class:`Task`), or by an entry point of the :data:`ENTRY_POINTS` group.
 
->>> from revolverl import tasks
->>> tasks.names()[:3]
-['ant', 'bipedal_walker', 'blackjack']
->>> tasks.get("taxi").features["taxi_row"]
-<class 'float'>
+Examples:
+    >>> from revolverl import tasks
+    >>> tasks.names()[:3]
+    ['ant', 'bipedal_walker', 'blackjack']
+    >>> tasks.get("taxi").features["taxi_row"]
+    <class 'float'>
 """
 
 from revolverl.tasks import box2d, classic, mock, mujoco, toy_text  # noqa: F401  (registration)

@@ -1,0 +1,230 @@
+"""The documentation site: every schema field documented, and the generated config reference complete.
+
+The config reference (``docs/reference/config.md``) is rendered at build time by the mkdocs hook
+``docs/hooks/config_reference.py`` from the schema dataclasses' ``Attributes:`` sections. These
+tests fail when a field has no entry there, and check the rendered page against the configs the
+recipes actually compose, so that a key Hydra knows is never missing from the page.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import re
+import sys
+from pathlib import Path
+
+import pytest
+from _recipes import ROOT, compose_config
+from omegaconf import OmegaConf
+
+HOOK = ROOT / "docs" / "hooks" / "config_reference.py"
+
+
+def _load_hook():
+    spec = importlib.util.spec_from_file_location("config_reference", HOOK)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses resolve their module by name
+    spec.loader.exec_module(module)
+    return module
+
+
+ref = _load_hook()
+
+
+@pytest.fixture(scope="module")
+def page() -> str:
+    return ref.render()
+
+
+def listed_keys(markdown: str) -> set[str]:
+    """The keys in the first column of the reference's tables."""
+    return set(re.findall(r"^\| <code>([\w.]+)</code> \|", markdown, flags=re.MULTILINE))
+
+
+def _leaves(node, prefix: str = "") -> list[str]:
+    if isinstance(node, dict) and node:
+        return [leaf for k, v in node.items() for leaf in _leaves(v, f"{prefix}.{k}" if prefix else str(k))]
+    return [prefix]
+
+
+# ---------------------------------------------------------------------------------------------
+# the check itself, on constructed classes
+
+
+@dataclasses.dataclass
+class _Shape:
+    """Tree shape.
+
+    Attributes:
+        low, high: the heights.
+    """
+
+    low: int = 1
+    high: int = 4
+
+
+@dataclasses.dataclass
+class _Group:
+    """A group with a sub-group and one field left undocumented.
+
+    Attributes:
+        pop: population size, on
+            two lines.
+        shape: the tree shape.
+
+    Raises:
+        ValueError: never; ``Raises:`` is another section, not an entry.
+    """
+
+    pop: int = 50
+    undocumented: float = 0.5
+    shape: _Shape = dataclasses.field(default_factory=_Shape)
+
+
+@dataclasses.dataclass
+class _Child(_Group):
+    """Inherits its base's entries and adds one.
+
+    Attributes:
+        extra: one more key.
+    """
+
+    extra: bool = False
+
+
+def test_parse_attributes_reads_combined_entries_and_continuations():
+    entries = ref.parse_attributes(_Group.__doc__)
+    assert entries == {"pop": "population size, on two lines.", "shape": "the tree shape."}
+    assert ref.parse_attributes(_Shape.__doc__) == {"low": "the heights.", "high": "the heights."}
+    assert ref.parse_attributes("No sections at all.") == {}
+
+
+def test_missing_attributes_names_the_undocumented_field():
+    assert ref.missing_attributes(_Group) == ["undocumented"]
+    assert ref.missing_attributes(_Shape) == []
+    # a base class's entries count for its subclass; a subclass's own undocumented field does not
+    assert ref.missing_attributes(_Child) == ["undocumented"]
+    # a dataclass without a docstring gets dataclasses' generated one, which documents nothing
+    bare = dataclasses.make_dataclass("Bare", [("a", int, 0)])
+    assert ref.missing_attributes(bare) == ["a"]
+
+
+def test_a_field_holding_a_dataclass_is_a_subgroup():
+    assert ref.subgroup(_Group, "shape") is _Shape
+    assert ref.subgroup(_Group, "pop") is None
+    assert ref.missing_attributes(_Group, skip=frozenset({"undocumented"})) == []
+
+
+# ---------------------------------------------------------------------------------------------
+# the package's schemas
+
+
+def _schema_classes() -> list[type]:
+    seen: list[type] = []
+    for group in ref.groups():
+        if group.cls not in seen:
+            seen.append(group.cls)
+    return seen
+
+
+@pytest.mark.parametrize("cls", _schema_classes(), ids=lambda c: f"{c.__module__}.{c.__qualname__}")
+def test_every_schema_field_has_an_attributes_entry(cls):
+    """A field with no entry in its class's ``Attributes:`` fails here, naming the class and the field."""
+    skip = frozenset(ref.REGISTRY_GROUPS)  # a recipe schema's ``algo`` and ``baselines``: one group per name
+    missing = ref.missing_attributes(cls, skip=skip)
+    assert not missing, f"{cls.__module__}.{cls.__qualname__}: no `Attributes:` entry for {missing}"
+
+
+def test_groups_are_discovered_from_the_schemas():
+    from revolverl.api.config import SCHEMAS
+    from revolverl.baselines import BASELINES
+    from revolverl.rl import ALGOS
+
+    paths = {g.path for g in ref.groups()}
+    for schema in SCHEMAS:
+        for f in dataclasses.fields(schema):
+            if ref.subgroup(schema, f.name) is not None:
+                assert f.name in paths, f"{schema.__name__}.{f.name} is a group but has no table"
+    assert {"gp.shape", "gp.fidelity", "env.task", "env.task.metric"} <= paths
+    assert {f"baselines.{name}" for name in BASELINES.names()} <= paths
+    learners = [g for g in ref.groups() if g.path == "algo"]
+    assert sorted(g.extra[0][2] for g in learners) == sorted(ALGOS.names())
+
+
+def test_reference_lists_every_field_of_every_group(page):
+    keys = listed_keys(page)
+    for group in ref.groups():
+        for f in ref.group_fields(group):
+            key = f"{group.path}.{f.name}" if group.path else f.name
+            assert key in keys, f"{key} ({group.cls.__qualname__}) is not on the reference page"
+
+
+@pytest.mark.parametrize(
+    ("recipe", "overrides"),
+    [
+        ("evolve", []),
+        ("evolve", ["env=mountain_car_continuous"]),  # env.task.* and env.task.metric.*
+        ("compare", ["algo=dqn"]),
+        ("compare", []),  # baselines.*
+        ("train", ["algo=dqn_sb3"]),
+    ],
+)
+def test_reference_lists_every_key_the_recipes_compose(page, recipe, overrides):
+    """Each leaf of a composed config is a key of the page, or lies under one (``env.options.native``)."""
+    keys = listed_keys(page)
+    cfg = OmegaConf.to_container(compose_config(recipe, overrides), resolve=False)
+    for leaf in _leaves(cfg):
+        parts = leaf.split(".")
+        prefixes = {".".join(parts[:i]) for i in range(1, len(parts) + 1)}
+        assert prefixes & keys, f"{recipe} {overrides}: {leaf} is not on the reference page"
+
+
+def test_reference_shows_defaults_and_descriptions(page):
+    from revolverl.api.config import EvaluatorConfig
+    from revolverl.gp.evolution import EvolutionConfig
+
+    row = next(line for line in page.splitlines() if line.startswith("| <code>gp.pop</code> |"))
+    assert f"<code>{EvolutionConfig().pop}</code>" in row and "population size" in row
+    row = next(line for line in page.splitlines() if line.startswith("| <code>evaluator.timeout</code> |"))
+    assert "<code>null</code>" in row and "seconds one training may run" in row
+    assert EvaluatorConfig().timeout is None
+    # every row has a description
+    for line in page.splitlines():
+        if line.startswith("| <code>"):
+            assert line.rstrip(" |").split(" | ")[-1].strip(), f"no description: {line}"
+
+
+def test_the_page_holds_the_marker_and_the_hook_fills_it():
+    source = (ROOT / "docs" / "reference" / "config.md").read_text()
+    assert ref.MARKER in source
+    out = ref.on_page_markdown(source, None, None, None)
+    assert ref.MARKER not in out and "| <code>gp.pop</code> |" in out
+    assert ref.on_page_markdown("# other page", None, None, None) == "# other page"
+
+
+def test_mkdocs_config_names_the_hook_and_every_page_exists():
+    import yaml
+
+    class _Loader(yaml.SafeLoader):
+        pass
+
+    _Loader.add_multi_constructor("tag:", lambda loader, suffix, node: None)  # material's !!python tags, if any
+    config = yaml.load((ROOT / "mkdocs.yml").read_text(), Loader=_Loader)
+    assert "docs/hooks/config_reference.py" in config["hooks"]
+
+    def pages(nav):
+        for item in nav:
+            for value in item.values() if isinstance(item, dict) else [item]:
+                yield from pages(value) if isinstance(value, list) else [value]
+
+    for page_path in pages(config["nav"]):
+        assert (ROOT / "docs" / page_path).is_file(), page_path
+    assert Path(ROOT / "bench" / "README.md").is_file()  # the benchmarks page includes it
+
+
+def test_the_hook_examples_hold():
+    import doctest
+
+    result = doctest.testmod(ref)
+    assert result.attempted > 0 and result.failed == 0
