@@ -7,12 +7,14 @@ defaults:
   - gp: default
   - fitness: default
   - evaluator: processes
+  - select: default
   - logger: wandb
   - _self_
   - optional experiment: null   # last: an experiment overrides the keys below too
 
-# Top-level keys (EvolveConfig): seed (drives the GP and the training seeds 1000 seed + i), resume (a
-# run directory to continue), compare_original (after the search, the original reward on the same seeds).
+# Top-level keys (EvolveConfig): seed (drives the GP, the search seeds 1000 seed + i and the validation
+# seeds 1000 seed + 250 + i), resume (a run directory to continue), compare_original (with select.top_k=0
+# only: after the search, the best program and the original reward again on the search's seeds).
 
 hydra:
   run:

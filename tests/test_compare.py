@@ -124,14 +124,14 @@ def test_compare_killed_and_resumed_retrains_nothing_that_finished(tmp_path):
 def test_compare_seeds_are_disjoint_from_every_evolve_training_seed():
     """A program is never compared on a seed it was selected on: compare's default seeds avoid every search's."""
     for seed in range(5):  # any evolve seed, with as many training seeds as it may ask for
-        searched = set(search_seeds(seed, 500))
+        searched = set(search_seeds(seed, 250))
         for other in range(5):  # any compare seed, with the paper's 50 seeds
             assert searched.isdisjoint(comparison_seeds(other, 50)), (seed, other)
     evolve = compose_config("evolve", ["env=mock", "fitness.seeds=10"])
     compare = compose_config("compare", ["env=mock", "seeds=50"])
     assert set(search_seeds(evolve.seed, evolve.fitness.seeds)).isdisjoint(comparison_seeds(compare.seed, 50))
-    with pytest.raises(ValueError, match=r"fitness.seeds=501 is invalid: must be an integer in \[1, 500\]"):
-        search_seeds(0, 501)
+    with pytest.raises(ValueError, match=r"fitness.seeds=251 is invalid: must be an integer in \[1, 250\]"):
+        search_seeds(0, 251)
 
 
 def test_report_on_an_evolve_run(tmp_path):

@@ -13,5 +13,5 @@ ablation:
   modes: [total, post]
   gp_seeds: [0, 1, 2, 3, 4]
   level: 100               # F_post of the best program so far (Taxi's M: at most ~190)
-  evolve: [experiment=quick, compare_original=false, gp.pop=16, gp.generations=6, evaluator.batch=8,
+  evolve: [experiment=quick, select.top_k=0, compare_original=false, gp.pop=16, gp.generations=6, evaluator.batch=8,
            gp.fidelity.kind=halving, algo.frames=200000, algo.compile=false]

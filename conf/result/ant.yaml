@@ -11,7 +11,7 @@ budget: "evolve 3 GP seeds x 16 programs x 4 generations (population jobs, halvi
 paper_budget: "evolve 50 programs x 100 generations x 10 seeds x 1M frames; comparison 50 seeds x 1M frames"
 bounds: null
 gp_seeds: [0, 1, 2]
-evolve: [experiment=quick, gp.pop=16, gp.generations=4, evaluator.batch=16, gp.fidelity.kind=halving,
+evolve: [experiment=quick, select.top_k=0, gp.pop=16, gp.generations=4, evaluator.batch=16, gp.fidelity.kind=halving,
          algo.frames=30000, algo.compile=false]
 evolved: best
 compare:

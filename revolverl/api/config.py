@@ -19,7 +19,7 @@ from typing import Any, TypeVar
 from omegaconf import DictConfig, OmegaConf
 
 from revolverl.evaluation import FITNESS_MODES, Fidelity
-from revolverl.evaluation.seeds import HALF
+from revolverl.evaluation.seeds import SEARCH, VALIDATION
 from revolverl.gp.evolution import EvolutionConfig
 from revolverl.rl import algo_config
 from revolverl.runtime.backends import BACKENDS
@@ -72,7 +72,7 @@ class FitnessConfig:
 
     Attributes:
         mode: ``total`` (F_train + F_post, the paper's), ``post`` or ``train`` (its ablation).
-        seeds: training seeds per program (the paper's: 10); at most 500
+        seeds: training seeds per program (the paper's: 10); at most 250
             (:mod:`revolverl.evaluation.seeds`).
         worst: fitness of a program whose training fails or is non-finite (ours).
     """
@@ -84,8 +84,46 @@ class FitnessConfig:
     def __post_init__(self):
         if self.mode not in FITNESS_MODES:
             raise ValueError(f"fitness.mode={self.mode!r}; accepted: {list(FITNESS_MODES)}")
-        if not 1 <= self.seeds <= HALF:
-            raise ValueError(f"fitness.seeds={self.seeds} is invalid: must be an integer in [1, {HALF}]")
+        if not 1 <= self.seeds <= SEARCH:
+            raise ValueError(f"fitness.seeds={self.seeds} is invalid: must be an integer in [1, {SEARCH}]")
+
+
+SELECT_METRICS = ("post", "fitness")
+
+
+@dataclass
+class SelectConfig:
+    """The ``select`` group: which program an evolve hands back (validated selection; ours).
+
+    After the last generation the ``top_k`` distinct programs of the hall of fame and the task's
+    original reward train again on ``seeds`` validation seeds (:func:`~revolverl.evaluation.validation_seeds`,
+    never searched on); the program with the highest mean advantage over the original, paired by
+    seed, is handed back, a tie (within one standard error) going to the smallest simplified program,
+    with a verdict (:mod:`revolverl.analysis.selection`).
+
+    Attributes:
+        top_k: hall-of-fame programs validated; 0: no validation, the highest search fitness is handed
+            back (the choice before validation; with ``compare_original`` as it was).
+        seeds: validation seeds per program and for the original reward; at most 250.
+        frames: frames per validation training (null: ``algo.frames``, the full budget).
+        metric: the per-seed figure compared: ``post`` (F_post, the trained policy's end-goal metric, what
+            a comparison reports) or ``fitness`` (the search's own fitness, ``fitness.mode``).
+    """
+
+    top_k: int = 4
+    seeds: int = 3
+    frames: int | None = None
+    metric: str = "post"
+
+    def __post_init__(self):
+        if self.top_k < 0:
+            raise ValueError(f"select.top_k={self.top_k} is invalid: must be an integer >= 0 (0: no validation)")
+        if not 1 <= self.seeds <= VALIDATION:
+            raise ValueError(f"select.seeds={self.seeds} is invalid: must be an integer in [1, {VALIDATION}]")
+        if self.frames is not None and self.frames < 1:
+            raise ValueError(f"select.frames={self.frames} is invalid: must be an integer >= 1, or null (algo.frames)")
+        if self.metric not in SELECT_METRICS:
+            raise ValueError(f"select.metric={self.metric!r}; accepted: {list(SELECT_METRICS)}")
 
 
 @dataclass
@@ -141,7 +179,9 @@ class EvolveConfig:
     Attributes:
         seed: drives the GP, and the training seeds (:func:`~revolverl.evaluation.search_seeds`).
         resume: a run directory to continue (null: a new run).
-        compare_original: after the search, train the original reward on the same seeds.
+        compare_original: with ``select.top_k=0`` only: after the search, train the best program and the
+            original reward again on the search's seeds (validation, on by default, does this on
+            validation seeds instead, so it supersedes this key).
     """
 
     env: EnvConfig = field(default_factory=EnvConfig)
@@ -150,6 +190,7 @@ class EvolveConfig:
     fitness: FitnessConfig = field(default_factory=FitnessConfig)
     evaluator: EvaluatorConfig = field(default_factory=EvaluatorConfig)
     logger: LoggerConfig = field(default_factory=LoggerConfig)
+    select: SelectConfig = field(default_factory=SelectConfig)
     seed: int = 0
     resume: str | None = None
     compare_original: bool = False
@@ -263,8 +304,8 @@ def group_defaults() -> dict[tuple[str, str], dict[str, Any]]:
 
     ``("algo", "ppo_schema")`` and ``("algo", "dqn_schema")`` (one per registered learner),
     ``("gp", "schema")``, ``("fitness", "schema")``, ``("evaluator", "schema")``,
-    ``("logger", "schema")``, ``("baselines", "schema")``, and the top-level keys of each recipe,
-    ``(None, "<recipe>_schema")``.
+    ``("logger", "schema")``, ``("select", "schema")``, ``("baselines", "schema")``, and the top-level
+    keys of each recipe, ``(None, "<recipe>_schema")``.
     """
     from revolverl.rl import ALGOS
 
@@ -272,12 +313,12 @@ def group_defaults() -> dict[tuple[str, str], dict[str, Any]]:
     for name, learner in ALGOS.items():
         out[("algo", f"{name}_schema")] = {"name": name, **_plain(learner.config())}
     for group, schema in (("gp", GPGroup), ("fitness", FitnessConfig), ("evaluator", EvaluatorConfig),
-                          ("logger", LoggerConfig)):  # fmt: skip
+                          ("logger", LoggerConfig), ("select", SelectConfig)):  # fmt: skip
         out[(group, "schema")] = _plain(schema())
     from revolverl import baselines
 
     out[("baselines", "schema")] = baselines.defaults()
-    groups = {"env", "algo", "gp", "fitness", "evaluator", "logger", "baselines"}
+    groups = {"env", "algo", "gp", "fitness", "evaluator", "logger", "baselines", "select"}
     for recipe, schema in (("evolve", EvolveConfig), ("compare", CompareConfig), ("train", TrainConfig)):
         top = _plain(schema())
         out[(None, f"{recipe}_schema")] = {k: v for k, v in top.items() if k not in groups}

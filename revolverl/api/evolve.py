@@ -10,9 +10,11 @@ from typing import Any
 
 from tqdm import tqdm
 
+from revolverl.analysis.selection import Validation, advantage_text
 from revolverl.analysis.stats import mean_ci
 from revolverl.api.config import EvolveConfig, load
 from revolverl.api.runs import make_backend, make_task, run_dir, save_config, tracker
+from revolverl.api.validation import validate
 from revolverl.evaluation import EvalResult, EvalSpec, Evaluator, search_seeds
 from revolverl.gp.evolution import Evolution, GenerationStats
 from revolverl.gp.program import RewardProgram
@@ -28,12 +30,15 @@ class EvolveResult:
 
     Attributes:
         run_dir: the run directory.
-        best: the best program found; fitness: its fitness.
+        best: the program handed back: validation's choice (``select.top_k > 0``), else the highest
+            search fitness; fitness: its search fitness.
         generations: generations completed after the initial one.
         logbook: one row per generation (fitness, sizes, F_train and F_post of best and mean).
-        results: every program's result, by canonical key.
-        reference: the original reward's mean figures on the same seeds (``compare_original``), with
-            the best program's retrained on them under ``best``.
+        results: every program's search result, by canonical key.
+        validation: the validation table, the choice and the verdict
+            (:class:`~revolverl.analysis.selection.Validation`); None with ``select.top_k=0``.
+        reference: with ``select.top_k=0`` and ``compare_original``: the original reward's mean figures
+            on the search's seeds, with the best program's retrained on them under ``best``.
     """
 
     run_dir: Path
@@ -43,10 +48,25 @@ class EvolveResult:
     logbook: list[GenerationStats]
     results: dict[str, EvalResult] = field(repr=False)
     reference: dict[str, Any] | None = None
+    validation: Validation | None = None
 
     def lines(self, task: str) -> list[str]:
-        """The lines a recipe prints at the end (with ``reference``: both F_post figures, their episodes and seeds)."""
-        out = [f"best reward for {task}: {self.best.to_infix()}  (fitness {self.fitness:.4g}) -> {self.run_dir}"]
+        """The lines a recipe prints at the end: the reward (simplified), its search fitness and, validated, the
+        advantage over the original reward and the verdict (first when the original is better)."""
+        simple = self.best.simplified().to_infix()
+        out = [f"reward for {task}: {simple}  (search fitness {self.fitness:.4g}) -> {self.run_dir}"]
+        v = self.validation
+        if v is not None:
+            what = "F_post" if v.metric == "post" else "fitness"
+            figs = [x for x in v.best.figures.values() if math.isfinite(x)]
+            orig = [x for x in v.original.values() if math.isfinite(x)]
+            mean = lambda xs: f"{sum(xs) / len(xs):.4g}" if xs else "n/a"  # noqa: E731
+            out.append(f"validation on seeds {v.seeds} ({v.frames:,} frames each): {what} {mean(figs)} against "
+                       f"the original reward's {mean(orig)}; advantage {advantage_text(v.best)} (mean [95% "
+                       f"t-interval], paired by seed; chosen of {len(v.candidates)})")  # fmt: skip
+            out.append(f"verdict: {v.says}")
+            if v.verdict == "worse":  # say it first: the reward handed back is not the one to use
+                out.insert(0, f"verdict: {v.says} (the original reward's {what} is higher on the validation seeds)")
         if self.reference is not None:
             ref = self.reference
             best = ref.get("best", {})
@@ -129,23 +149,48 @@ def _reference_lines(best: RewardProgram, result: EvalResult, reference: dict) -
     return lines
 
 
-def write_outputs(out: Path, evo: Evolution, task: str, results: dict, reference: dict | None = None) -> None:
-    """``logbook.csv``, ``best_reward.json``, ``hall_of_fame.json`` and ``summary.md`` of the state so far."""
+def write_outputs(
+    out: Path, evo: Evolution, task: str, results: dict, reference: dict | None = None,
+    validation: Validation | None = None,
+) -> None:  # fmt: skip
+    """``logbook.csv``, ``best_reward.json``, ``hall_of_fame.json`` and ``summary.md`` of the state so far.
+
+    ``best_reward.json`` is validation's choice when there is one (with the verdict, the validation
+    table and its seeds in its metadata), else the hall of fame's best.
+    """
     rows = [asdict(s) for s in evo.logbook]
     write_csv(out / "logbook.csv", list(rows[0]), [list(r.values()) for r in rows])
-    best, fitness = evo.best()
-    best.save(out / "best_reward.json", fitness=fitness, task=task, run=str(out), generation=evo.gen)
+    best, fitness = chosen(evo, validation)
+    extra = {}
+    if validation is not None:
+        extra = {"simplified": best.simplified().to_infix(), "verdict": validation.verdict,
+                 "verdict_text": validation.says, "validation": validation.to_dict()}  # fmt: skip
+    best.save(out / "best_reward.json", fitness=fitness, task=task, run=str(out), generation=evo.gen, **extra)
     programs = [(RewardProgram(ind, evo.features), ind.fitness.values[0]) for ind in evo.hof]
     hof = [{"expression": str(p), "infix": p.to_infix(), "key": p.key, "fitness": f,
             "fidelity": results[p.key].fidelity if p.key in results else None} for p, f in programs]  # fmt: skip
     write_json(out / "hall_of_fame.json", {"task": task, "programs": hof})
     lines = [f"# Evolved rewards for `{task}`", "", f"Generations completed: {evo.gen}", ""]
-    lines += ["| rank | fitness | reward (infix) | simplified |", "| --- | --- | --- | --- |"]
+    if validation is not None:
+        lines += [f"Handed back: `{best.simplified().to_infix()}` (search fitness {fitness:.4g}; advantage over "
+                  f"the original reward {advantage_text(validation.best)}).", "",
+                  f"**Verdict: {validation.says}.**", ""]  # fmt: skip
+    lines += ["| rank | fitness | reward (simplified) | raw |", "| --- | --- | --- | --- |"]
     for i, (p, f) in enumerate(programs):
-        lines.append(f"| {i + 1} | {f:.4g} | `{p.to_infix()}` | `{p.simplified().to_infix()}` |")
+        lines.append(f"| {i + 1} | {f:.4g} | `{p.simplified().to_infix()}` | `{p.to_infix()}` |")
+    if validation is not None:
+        lines += ["", "## Validation", "", *validation.table()]
     if reference is not None and best.key in results and results[best.key].seeds:
         lines += _reference_lines(best, results[best.key], reference)
     atomic_write_text(out / "summary.md", "\n".join(lines) + "\n")
+
+
+def chosen(evo: Evolution, validation: Validation | None) -> tuple[RewardProgram, float]:
+    """The program an evolve hands back and its search fitness: validation's choice, else the hall of fame's best."""
+    if validation is None:
+        return evo.best()
+    c = validation.best
+    return RewardProgram.from_string(c.expression, evo.features), c.search_fitness
 
 
 def evolve(
@@ -169,8 +214,8 @@ def evolve(
 
 def _search(cfg: EvolveConfig, task: Any, spec: EvalSpec, out: Path, progress: bool) -> EvolveResult:
     meta = {"task": task.name, "seed": cfg.seed}
-    evaluator = Evaluator(spec, make_backend(cfg.evaluator), journal=out / "evaluations.jsonl",
-                          batch=cfg.evaluator.batch)  # fmt: skip
+    backend = make_backend(cfg.evaluator)  # one worker pool for the search and the validation
+    evaluator = Evaluator(spec, backend, journal=out / "evaluations.jsonl", batch=cfg.evaluator.batch)
 
     def score(programs: list[RewardProgram]) -> list[EvalResult]:
         results = evaluator.evaluate(programs, gen=evo.gen + 1)
@@ -203,8 +248,15 @@ def _search(cfg: EvolveConfig, task: Any, spec: EvalSpec, out: Path, progress: b
             bar.update(1)
             bar.set_postfix(best=f"{stats.best:.4g}", mean=f"{stats.mean:.4g}", hits=stats.cache_hits)
         bar.close()
-        reference = None
-        if cfg.compare_original:  # the original reward on the search's seeds, in parallel, journaled
+        reference, validation = None, None
+        if cfg.select.top_k > 0:  # the hall of fame's top programs and the original on validation seeds
+            candidates = [(RewardProgram(ind, evo.features), float(ind.fitness.values[0]))
+                          for ind in evo.hof[: cfg.select.top_k]]  # fmt: skip
+            if progress:
+                print(f"validating {len(candidates)} programs and the original reward on {cfg.select.seeds} "
+                      "validation seeds", flush=True)  # fmt: skip
+            validation = validate(cfg, spec, candidates, out, backend)
+        elif cfg.compare_original:  # the original reward on the search's seeds, in parallel, journaled
             best = evo.best()[0]
             runs = evaluator.runs(["original", f"expr:{best}"], spec.seeds, detail=True)
             floor = scoring_floor(task.metric.bounds)
@@ -212,10 +264,13 @@ def _search(cfg: EvolveConfig, task: Any, spec: EvalSpec, out: Path, progress: b
             reference["best"] = reference_of(runs[len(spec.seeds) :], floor)  # per-episode detail: an interval
             write_json(out / "original_reward.json", reference)
     finally:
-        evaluator.close()
+        backend.close()
     results = evaluator.programs()
-    write_outputs(out, evo, task.name, results, reference)
-    best, fitness = evo.best()
-    track.summary({"best_fitness": fitness, "best_reward": best.to_infix(), "generations": evo.gen})
+    write_outputs(out, evo, task.name, results, reference, validation)
+    best, fitness = chosen(evo, validation)
+    summary = {"best_fitness": fitness, "best_reward": best.to_infix(), "generations": evo.gen}
+    if validation is not None:
+        summary |= {"verdict": validation.verdict, "validation_advantage": validation.best.mean}
+    track.summary(summary)
     track.finish()
-    return EvolveResult(out, best, fitness, evo.gen, list(evo.logbook), results, reference)
+    return EvolveResult(out, best, fitness, evo.gen, list(evo.logbook), results, reference, validation)

@@ -6,8 +6,9 @@ journals stay there, and a stage killed half-way resumes from it); only small te
 ``out`` (``docs/results/<name>/``), from which :mod:`revolverl.analysis.book` derives the tables
 and figures. Stages:
 
-1. ``evolves``: one evolve per GP seed; the best program over the seeds (by its search fitness)
-   joins every comparison as ``expr:<its expression>`` (``evolved: all``: every seed's best);
+1. ``evolves``: one evolve per GP seed; the best program over the seeds (by its validation
+   advantage over the original reward, or by its search fitness where a seed has no validation:
+   :func:`best_seed`) joins every comparison as ``expr:<its expression>`` (``evolved: all``: every seed's);
 2. ``compare`` (PPO), ``dqn`` (our DQN) and ``sb3_dqn`` (stable-baselines3's DQN through
    :class:`~revolverl.envs.EvolvedRewardWrapper`): the rewards on the comparison seeds;
 3. ``ablation``: evolves per fitness mode and GP seed (the F_train ablation).
@@ -18,6 +19,7 @@ from __future__ import annotations
 import copy
 import gzip
 import json
+import math
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +39,7 @@ EVOLVE_FILES = (
     "summary.md",
     "config.yaml",
     "original_reward.json",
+    "validation.json",
 )
 
 
@@ -91,7 +94,10 @@ def _evolve_stage(cfg: dict[str, Any], work: Path, out: Path, progress: bool) ->
         if (work / CHECKPOINTS[0]).is_file():
             cfg["resume"] = str(work)
         result = evolve(cfg, out=work, progress=progress)
-        write_json(done, {"expression": str(result.best), "infix": result.best.to_infix(), "fitness": result.fitness})
+        record = {"expression": str(result.best), "infix": result.best.to_infix(), "fitness": result.fitness}
+        if result.validation is not None:
+            record |= {"advantage": result.validation.best.mean, "verdict": result.validation.verdict}
+        write_json(done, record)
     _copy(work, out, EVOLVE_FILES)
     return json.loads(done.read_text())
 
@@ -156,7 +162,7 @@ def reproduce(plan: ResultPlan, progress: bool = True) -> list[Path]:
         bests |= _bests_of(Path(plan.evolved_from))
     chosen = dict(bests)
     if plan.evolved == "best" and bests:
-        top = max(bests, key=lambda s: bests[s]["fitness"])
+        top = best_seed(bests)
         chosen = {top: bests[top]}
     evolved = {f"expr:{b['expression']}": _label(s, b, plan.evolved) for s, b in chosen.items()}
     labels = {**plan.labels, **evolved}
@@ -180,6 +186,23 @@ def reproduce(plan: ResultPlan, progress: bool = True) -> list[Path]:
     return [out / "tables.md", out / "tables.json", out / "tables.csv", *figures, table2_book(out.parent)]
 
 
+def best_seed(bests: dict[int, dict[str, Any]]) -> int:
+    """The GP seed whose program joins the comparison: the highest validation advantage over the original
+    reward when every seed has one (``select.top_k > 0``), else the highest search fitness.
+
+    Search fitnesses of different GP seeds are each the best of many noisy trainings; the validation
+    advantage is measured afresh, on seeds none of them was selected on.
+
+    Examples:
+        >>> best_seed({0: {"fitness": 4.9, "advantage": -3.1}, 2: {"fitness": 4.6, "advantage": 1.2}})
+        2
+        >>> best_seed({0: {"fitness": 4.9}, 2: {"fitness": 4.6, "advantage": 1.2}})
+        0
+    """
+    validated = all(math.isfinite(b.get("advantage", math.nan)) for b in bests.values())
+    return max(bests, key=lambda s: bests[s]["advantage"] if validated else bests[s]["fitness"])
+
+
 def _bests_of(result: Path) -> dict[int, dict[str, Any]]:
     """The best program of each GP seed of a result folder's ``evolve/seed<s>/best_reward.json``.
 
@@ -194,6 +217,9 @@ def _bests_of(result: Path) -> dict[int, dict[str, Any]]:
             "infix": data["infix"],
             "fitness": float(data["metadata"]["fitness"]),
         }
+        if "validation" in data["metadata"]:  # the chosen program's advantage over the original reward
+            validation = data["metadata"]["validation"]
+            found[int(path.parent.name[4:])]["advantage"] = validation["candidates"][validation["chosen"]]["mean"]
     if not found:
         raise ValueError(
             f"evolved_from={str(result)!r} has no evolve/seed*/best_reward.json: reproduce that result first"

@@ -6,14 +6,14 @@
   :func:`score_seed`, the one path for programs, original rewards and baselines;
 * :mod:`~revolverl.evaluation.jobs`: single, population and single-seed jobs for the backends;
 * :mod:`~revolverl.evaluation.evaluator`: the :class:`Evaluator` (cache, journal, backend, halving);
-* :mod:`~revolverl.evaluation.seeds`: training seeds of searches and comparisons, disjoint.
+* :mod:`~revolverl.evaluation.seeds`: training seeds of searches, validations and comparisons, disjoint.
 """
 
 from revolverl.evaluation.evaluator import Evaluator
 from revolverl.evaluation.jobs import evaluate_batch, evaluate_expression, evaluate_run
 from revolverl.evaluation.records import EvalResult, RunRecord, cache_key, read_journal
 from revolverl.evaluation.scoring import FITNESS_MODES, combine, mean_over_seeds, run_seed, run_seed_until, score_seed
-from revolverl.evaluation.seeds import comparison_seeds, post_seed, search_seeds
+from revolverl.evaluation.seeds import comparison_seeds, post_seed, search_seeds, validation_seeds
 from revolverl.evaluation.spec import FIDELITIES, EvalSpec, Fidelity
 
 __all__ = [
@@ -37,4 +37,5 @@ __all__ = [
     "run_seed_until",
     "score_seed",
     "search_seeds",
+    "validation_seeds",
 ]
