@@ -27,8 +27,18 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[2]
 MARKER = "<!-- config-reference -->"
+TASKS_MARKER = "<!-- task-reference -->"
 
-__all__ = ["MARKER", "Group", "attributes", "groups", "missing_attributes", "on_page_markdown", "render"]
+__all__ = [
+    "MARKER",
+    "TASKS_MARKER",
+    "Group",
+    "attributes",
+    "groups",
+    "missing_attributes",
+    "on_page_markdown",
+    "render",
+]
 
 
 @dataclass(frozen=True)
@@ -348,8 +358,50 @@ def render() -> str:
     return "\n".join(out)
 
 
+def _config_tasks() -> list[Any]:
+    """The tasks that ``conf/env/*.yaml`` define in config alone (``env.task``)."""
+    from omegaconf import OmegaConf
+
+    from revolverl import tasks
+
+    out = []
+    for path in sorted((ROOT / "conf" / "env").glob("*.yaml")):
+        if OmegaConf.select(OmegaConf.load(path), "env.task") is not None:
+            out.append(tasks.load(str(path)))
+    return out
+
+
+def render_tasks() -> str:
+    """The task reference: every registered task and every task ``conf/env/`` defines, with M and features."""
+    from revolverl import tasks
+
+    listed = [tasks.get(name) for name in tasks.names()] + _config_tasks()
+    rows = ["| `env=` | gymnasium | time limit | end-goal metric M of one episode | features |",
+            "| --- | --- | --- | --- | --- |"]  # fmt: skip
+    sections = []
+    for task in listed:
+        env_id = task.env_id if isinstance(task.env_id, str) else f"`{task.env_id.__name__}` (in the package)"
+        rows.append(f"| [`{task.name}`](#task-{task.name.replace('_', '-')}) | {env_id} | {task.max_episode_steps} | "
+                    f"{markdown_text(task.metric.description)} | {len(task.features)} |")  # fmt: skip
+        low, high = task.metric.bounds
+        bounds = "unbounded" if low is None and high is None else f"[{_value(low)}, {_value(high)}]"
+        feats = ", ".join(f"`{n}` ({t.__name__})" for n, t in task.features.items())
+        sections += [
+            f"### `{task.name}` {{ #task-{task.name.replace('_', '-')} }}",
+            "",
+            f"M: {markdown_text(task.metric.description)} (aggregated by `{task.metric.mode}`, scale "
+            f"{_value(task.metric.scale)}, range {bounds}).",
+            "",
+            f"Features ({len(task.features)}): {feats}.",
+            "",
+        ]
+    return "\n".join([*rows, "", *sections])
+
+
 def on_page_markdown(markdown: str, page: Any, config: Any, files: Any, **kwargs: Any) -> str:
-    """The mkdocs hook: put :func:`render` where a page has :data:`MARKER`."""
-    if MARKER not in markdown:
-        return markdown
-    return markdown.replace(MARKER, render())
+    """The mkdocs hook: :func:`render` in place of :data:`MARKER`, :func:`render_tasks` of :data:`TASKS_MARKER`."""
+    if MARKER in markdown:
+        markdown = markdown.replace(MARKER, render())
+    if TASKS_MARKER in markdown:
+        markdown = markdown.replace(TASKS_MARKER, render_tasks())
+    return markdown
