@@ -1,0 +1,91 @@
+"""bench/bench_parity.py: its seed-level test, its table, and the experiment's patches (fast: no training)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from scipy import stats
+
+ROOT = Path(__file__).resolve().parents[1]
+_spec = importlib.util.spec_from_file_location("bench_parity", ROOT / "bench" / "bench_parity.py")
+parity = importlib.util.module_from_spec(_spec)
+sys.modules["bench_parity"] = parity  # its dataclass looks its module up
+_spec.loader.exec_module(parity)
+
+
+@pytest.mark.parametrize("n", [3, 5])
+def test_seed_test_is_scipys_exact_permutation_test(n):
+    rng = np.random.default_rng(n)
+    for _ in range(5):
+        a, b = rng.normal(0, 1, n), rng.normal(0.5, 1, n)
+        ref = stats.permutation_test(
+            (a, b), lambda x, y: np.mean(x) - np.mean(y), permutation_type="independent", n_resamples=np.inf
+        )
+        assert parity.seed_test(list(a), list(b)) == pytest.approx(ref.pvalue)
+
+
+def test_seed_test_smallest_p():
+    assert parity.seed_test([10.0] * 5, [0.0, 0.1, 0.2, 0.3, 0.4]) == pytest.approx(2 / 252)
+
+
+def test_summary_table(tmp_path):
+    for variant, values in (("sb3", [1.6, 1.7, 1.65]), ("ours", [-0.2, 0.0, -0.8])):
+        for seed, v in zip((700, 701, 702), values, strict=True):
+            rec = parity.Record(variant=variant, seed=seed, task="swimmer", frames=50_000, F_post=v,
+                                F_post_sampled=v / 2, F_train=1.0, final_std=[0.5, 0.7])  # fmt: skip
+            path = tmp_path / "runs" / variant / f"seed{seed}.json"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(vars(rec)))
+    summary = parity.summarize(tmp_path)
+    rows = summary["variants"]
+    assert list(rows) == ["sb3", "ours"]
+    assert rows["ours"]["p_vs_sb3"] == pytest.approx(0.1)  # 3 against 3, every ours below every sb3
+    assert rows["ours"]["F_post_mean"] == pytest.approx(-1.0 / 3)
+    assert "| `ours` | 700: -0.20, 701: 0.00, 702: -0.80 | -0.33 |" in (tmp_path / "summary.md").read_text()
+
+
+def test_normal_policy_patch_clips_in_the_env_and_restores():
+    from torchrl.modules import TanhNormal
+
+    from revolverl import tasks
+    from revolverl.envs.make import make_env
+    from revolverl.envs.task_env import TaskEnv
+    from revolverl.rl import networks
+
+    step0 = TaskEnv._step
+    task = tasks.get("swimmer")  # actions in [-1, 1]; the original reward has a control cost
+    loc, scale = torch.full((1, 2), 5.0), torch.ones(1, 2)
+
+    def step(action: float) -> tuple[torch.Tensor, float]:
+        env = make_env(task, "original", num_envs=1, seed=3)
+        td = env.reset()
+        td.set("action", torch.full((1, 2), action))
+        out = env.step(td)
+        env.close()
+        assert torch.all(out.get("action") == action)  # the stored action is what the policy chose
+        return out.get(("next", "observation")), float(out.get(("next", "reward")))
+
+    assert step(100.0)[1] != step(1.0)[1]  # unpatched, the control cost reads the unclipped action
+    with parity.normal_policy():
+        dist = networks.action_dist(0, loc, scale, None, None)
+        assert torch.equal(dist.deterministic_sample, loc)  # the mean, unsquashed
+        (obs_far, r_far), (obs_bound, r_bound) = step(100.0), step(1.0)
+        assert torch.equal(obs_far, obs_bound) and r_far == r_bound  # the env clips to the bound
+    assert TaskEnv._step is step0
+    assert isinstance(networks.action_dist(0, loc, scale, -torch.ones(1), torch.ones(1)), TanhNormal)
+
+
+def test_clipped_loc_greedy():
+    from revolverl.rl import networks
+
+    loc, scale, low, high = torch.tensor([[0.5, 3.0, -2.0]]), torch.ones(1, 3), -2 * torch.ones(3), 2 * torch.ones(3)
+    assert torch.allclose(networks.action_dist(0, loc, scale, low, high).deterministic_sample, 2 * torch.tanh(loc))
+    with parity.clipped_loc_greedy():
+        greedy = networks.action_dist(0, loc, scale, low, high).deterministic_sample
+    assert torch.allclose(greedy, torch.tensor([[1.0, 2.0, -2.0]]))  # 2 * clip(loc, -1, 1)
