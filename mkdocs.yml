@@ -21,6 +21,9 @@ theme:
         icon: material/brightness-4
         name: Light mode
 
+extra_css:
+  - stylesheets/extra.css
+
 hooks:
   - docs/hooks/config_reference.py
 
@@ -81,7 +84,7 @@ plugins:
             filters: ["!^_"]
             merge_init_into_class: true
             show_if_no_docstring: false
-            heading_level: 2
+            heading_level: 1   # each API page is one package: its heading is the page title
 
 nav:
   - Home: index.md

@@ -228,3 +228,15 @@ def test_the_hook_examples_hold():
 
     result = doctest.testmod(ref)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_task_reference_lists_every_task_and_its_features():
+    from revolverl import tasks
+
+    page = ref.render_tasks()
+    for name in tasks.names():
+        task = tasks.get(name)
+        section = page.split(f"### `{name}` ", 1)[1].split("\n### ", 1)[0]
+        for feature in task.features:
+            assert f"`{feature}`" in section, f"{name}: feature {feature} missing"
+    assert "### `mountain_car_continuous` " in page  # a task conf/env/ defines in config alone
