@@ -38,8 +38,9 @@ def page() -> str:
 
 
 def listed_keys(markdown: str) -> set[str]:
-    """The keys in the first column of the reference's tables."""
-    return set(re.findall(r"^\| <code>([\w.]+)</code> \|", markdown, flags=re.MULTILINE))
+    """The keys in the first column of the reference's schema tables (the presets of ``experiment`` left out)."""
+    schema_tables = markdown.split("## `experiment`", 1)[0]
+    return set(re.findall(r"^\| <code>([\w.]+)</code> \|", schema_tables, flags=re.MULTILINE))
 
 
 def _leaves(node, prefix: str = "") -> list[str]:
@@ -189,8 +190,8 @@ def test_reference_shows_defaults_and_descriptions(page):
     row = next(line for line in page.splitlines() if line.startswith("| <code>evaluator.timeout</code> |"))
     assert "<code>null</code>" in row and "seconds one training may run" in row
     assert EvaluatorConfig().timeout is None
-    # every row has a description
-    for line in page.splitlines():
+    # every row of a schema table has a description
+    for line in page.split("## `experiment`", 1)[0].splitlines():
         if line.startswith("| <code>"):
             assert line.rstrip(" |").split(" | ")[-1].strip(), f"no description: {line}"
 
@@ -201,6 +202,7 @@ def test_the_page_holds_the_marker_and_the_hook_fills_it():
     out = ref.on_page_markdown(source, None, None, None)
     assert ref.MARKER not in out and "| <code>gp.pop</code> |" in out
     assert ref.on_page_markdown("# other page", None, None, None) == "# other page"
+    assert "| <code>gp.pop</code> | <code>8</code> |" in out  # experiment=quick's preset, from its file
 
 
 def test_mkdocs_config_names_the_hook_and_every_page_exists():

@@ -355,7 +355,35 @@ def render() -> str:
             out += [f"{'#' * (2 + g.depth + registry)} {g.title} {{ #{anchor} }}", ""]
         out += [f"Schema: `{g.cls.__module__}.{g.cls.__qualname__}`. {_summary(g.cls)}", ""]
         out += [*_rows(g), ""]
+    out += _experiments()
     return "\n".join(out)
+
+
+def _leaves(node: Any, prefix: str = "") -> list[tuple[str, Any]]:
+    """``(dotted key, value)`` of every leaf of nested dicts."""
+    if isinstance(node, dict) and node:
+        return [leaf for k, v in node.items() for leaf in _leaves(v, f"{prefix}.{k}" if prefix else str(k))]
+    return [(prefix, node)]
+
+
+def _experiments() -> list[str]:
+    """What each ``conf/experiment/<name>.yaml`` sets: a preset over the groups' keys, with no schema of its own."""
+    from omegaconf import OmegaConf
+
+    files = sorted((ROOT / "conf" / "experiment").glob("*.yaml"))
+    if not files:
+        return []
+    out = [f"## `experiment` {{ #{_anchor('experiment')} }}", "",
+           "Presets over the keys above (no schema of their own): what each file sets.", ""]  # fmt: skip
+    for path in files:
+        data = OmegaConf.to_container(OmegaConf.load(path), resolve=False)
+        data.pop("defaults", None)
+        leaves = _leaves(data)
+        out += [f"### `experiment={path.stem}` {{ #{_anchor('experiment.' + path.stem)} }}", "",
+                "| key | value |", "| --- | --- |"]  # fmt: skip
+        out += [f"| {_code(k)} | {_code(_value(v))} |" for k, v in leaves]
+        out += [""]
+    return out
 
 
 def _config_tasks() -> list[Any]:
