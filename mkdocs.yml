@@ -100,6 +100,7 @@ nav:
       - Tracking with wandb: guides/wandb.md
       - GPU: guides/gpu.md
       - Evolved rewards in SB3, CleanRL, gymnasium: guides/other-libraries.md
+      - Troubleshooting: troubleshooting.md
   - Reference:
       - Configuration: reference/config.md
       - Tasks: reference/tasks.md
