@@ -59,7 +59,7 @@ markdown_extensions:
   - pymdownx.arithmatex:
       generic: true
   - pymdownx.snippets:
-      base_path: ["."]   # the repository root: bench/README.md comes in from where it lives
+      base_path: ["."]   # the repository root (the hook makes it absolute): bench/README.md comes in from where it lives
       check_paths: true  # a moved or missing snippet fails the build
 
 plugins:

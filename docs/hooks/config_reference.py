@@ -426,6 +426,14 @@ def render_tasks() -> str:
     return "\n".join([*rows, "", *sections])
 
 
+def on_config(config: Any, **kwargs: Any) -> Any:
+    """The mkdocs hook: snippets (``bench/README.md``) come from the repository root, wherever mkdocs runs."""
+    snippets = config.mdx_configs.get("pymdownx.snippets")
+    if snippets is not None:
+        snippets["base_path"] = [str(ROOT)]
+    return config
+
+
 def on_page_markdown(markdown: str, page: Any, config: Any, files: Any, **kwargs: Any) -> str:
     """The mkdocs hook: :func:`render` in place of :data:`MARKER`, :func:`render_tasks` of :data:`TASKS_MARKER`."""
     if MARKER in markdown:
