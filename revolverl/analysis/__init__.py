@@ -14,7 +14,16 @@ from revolverl.analysis.curves import (
 )
 from revolverl.analysis.gp_plots import plot_generations, plot_tree_sizes
 from revolverl.analysis.plots import plot_curve_panels, plot_learning_curves, plot_tac, plot_violins
-from revolverl.analysis.stats import ConfidenceInterval, PermutationResult, bootstrap_ci, mean_ci, permutation_test
+from revolverl.analysis.stats import (
+    ConfidenceInterval,
+    PermutationResult,
+    bootstrap_ci,
+    mean_ci,
+    paired_permutation_test,
+    permutation_test,
+    seed_permutation_test,
+    seeds_won,
+)
 from revolverl.analysis.summary import (
     TABLE2_ENVS,
     TABLE2_METHODS,
@@ -44,6 +53,7 @@ __all__ = [
     "markdown",
     "mean_ci",
     "moving_average",
+    "paired_permutation_test",
     "permutation_test",
     "plot_curve_panels",
     "plot_generations",
@@ -52,6 +62,8 @@ __all__ = [
     "plot_tree_sizes",
     "plot_violins",
     "reward_label",
+    "seed_permutation_test",
+    "seeds_won",
     "stability",
     "summarize",
     "table2",

@@ -13,6 +13,7 @@ Rewards are named by ``labels.json`` (a short name or formula per reward key), n
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 from pathlib import Path
@@ -22,8 +23,7 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from revolverl.analysis.plots import plot_curve_panels, plot_tac, plot_violins
-from revolverl.analysis.stats import mean_ci
-from revolverl.analysis.summary import markdown, summarize, table2, training_curve
+from revolverl.analysis.summary import ci_dict, fmt_ci, markdown, summarize, table2, training_curve
 from revolverl.evaluation.records import RunRecord, read_journal
 from revolverl.runtime.files import atomic_write_text, write_json
 
@@ -103,14 +103,6 @@ def _logbook(path: Path) -> list[dict[str, Any]]:
         return list(csv.DictReader(fh))
 
 
-def _ci(values: list[float]) -> dict[str, float]:
-    v = [x for x in values if math.isfinite(x)]
-    if not v:
-        return {"mean": math.nan, "low": math.nan, "high": math.nan, "n": 0}
-    ci = mean_ci(v)
-    return {"mean": float(ci.mean), "low": float(ci.low), "high": float(ci.high), "n": len(v)}
-
-
 def _seed_dirs(folder: Path) -> list[Path]:
     return sorted((d for d in folder.glob("seed*") if (d / "logbook.csv").is_file()), key=lambda d: int(d.name[4:]))
 
@@ -128,9 +120,9 @@ def ablation_summary(folder: Path, level: float) -> dict[str, dict[str, Any]]:
         out[mode] = {
             "seeds": len(books),
             "reached": sum(math.isfinite(g) for g in gens),
-            "generations": _ci(gens),
+            "generations": ci_dict(gens),
             "generations_per_seed": gens,
-            "final_F_post": _ci(final),
+            "final_F_post": ci_dict(final),
         }
     return out
 
@@ -165,14 +157,6 @@ def for_table2(summary: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
         k if not k.startswith(("expr:", "file:")) or s["label"].startswith("evolved") else s["label"]: s
         for k, s in summary.items()
     }
-
-
-def _fmt(ci: dict[str, float]) -> str:
-    if not ci["n"]:
-        return "n/a"
-    if not math.isfinite(ci["low"]):
-        return f"{ci['mean']:.4g}"
-    return f"{ci['mean']:.4g} [{ci['low']:.4g}, {ci['high']:.4g}]"
 
 
 def result_tables(folder: str | Path) -> tuple[str, dict[str, Any]]:
@@ -240,7 +224,8 @@ def result_tables(folder: str | Path) -> tuple[str, dict[str, Any]]:
             "| --- | --- | --- | --- | --- |",
         ]
         lines += [
-            f"| `{m}` | {a['seeds']} | {a['reached']} | {_fmt(a['generations'])} | {_fmt(a['final_F_post'])} |"
+            f"| `{m}` | {a['seeds']} | {a['reached']} | {fmt_ci(a['generations'], interval=True)} "
+            f"| {fmt_ci(a['final_F_post'], interval=True)} |"
             for m, a in abl.items()
         ]
         lines.append("")
@@ -264,14 +249,22 @@ def write_tables(folder: str | Path) -> dict[str, Any]:
             s["F_post"]["low"],
             s["F_post"]["high"],
             s["tac"],
-            (s["vs_reference"] or {}).get("pvalue", ""),
+            *(
+                ("", "", "", "", "")
+                if vs is None
+                else (vs["seed_pvalue"], vs["paired_pvalue"], vs["seeds_won"], vs["verdict"], vs["pvalue"])
+            ),
         ]
         for name in COMPARISONS
         if name in data
         for s in data[name]["rewards"].values()
+        for vs in [s["vs_reference"]]
     ]
-    head = "comparison,reward,seeds,F_post,F_post_low,F_post_high,TAC,p_vs_reference\n"
-    atomic_write_text(folder / "tables.csv", head + "".join(",".join(map(str, r)) + "\n" for r in rows))
+    head = ["comparison", "reward", "seeds", "F_post", "F_post_low", "F_post_high", "TAC"]
+    head += ["p_seeds", "p_paired_seeds", "seeds_won", "verdict", "p_pooled_episodes"]
+    out = io.StringIO()
+    csv.writer(out, lineterminator="\n").writerows([head, *rows])  # quotes a label with a comma
+    atomic_write_text(folder / "tables.csv", out.getvalue())
     return data
 
 

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from revolverl.analysis.plots import PlotResult, _figure, _save
+from revolverl.analysis.plots import PlotResult, new_figure, save_figure
 
 __all__ = ["plot_generations", "plot_tree_sizes"]
 
@@ -59,7 +59,7 @@ def plot_generations(
         ValueError: if there are no rows or a row lacks a needed column (named).
     """
     col = _logbook_columns(logbook_rows, ("gen", "best", "mean", "std"))
-    fig = _figure(figsize)
+    fig = new_figure(figsize)
     ax = fig.add_subplot()
     gen = col["gen"]
     (best,) = ax.plot(gen, col["best"], color="C3", marker=".", label="best")
@@ -71,7 +71,7 @@ def plot_generations(
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(handles=[best, mean, spread], loc="best")
-    return _save(fig, path, dpi, return_fig)
+    return save_figure(fig, path, dpi, return_fig)
 
 
 def plot_tree_sizes(
@@ -100,7 +100,7 @@ def plot_tree_sizes(
         ValueError: if there are no rows or a row lacks a needed column (named).
     """
     col = _logbook_columns(logbook_rows, ("gen", "size_mean", "size_max"))
-    fig = _figure(figsize)
+    fig = new_figure(figsize)
     ax = fig.add_subplot()
     ax.plot(col["gen"], col["size_mean"], color="C0", marker=".", label="mean size")
     ax.plot(col["gen"], col["size_max"], color="C1", marker=".", linestyle="--", label="max size")
@@ -109,4 +109,4 @@ def plot_tree_sizes(
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(loc="best")
-    return _save(fig, path, dpi, return_fig)
+    return save_figure(fig, path, dpi, return_fig)

@@ -36,13 +36,29 @@ __all__ = [
 PlotResult = Path | tuple[Path, Figure]
 
 
-def _figure(figsize: tuple[float, float]) -> Figure:
+def new_figure(figsize: tuple[float, float]) -> Figure:
+    """A constrained-layout figure on the Agg canvas (no pyplot state, safe in workers).
+
+    Examples:
+        >>> new_figure((4.0, 3.0)).get_size_inches().tolist()
+        [4.0, 3.0]
+    """
     fig = Figure(figsize=figsize, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
 
-def _save(fig: Figure, path: str | os.PathLike[str], dpi: int, return_fig: bool) -> PlotResult:
+def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int, return_fig: bool) -> PlotResult:
+    """Write ``fig`` atomically (temp file, then rename) in the format of ``path``'s suffix.
+
+    Returns:
+        ``path`` as a ``Path``, or ``(path, fig)`` with ``return_fig``.
+
+    Examples:
+        >>> import tempfile
+        >>> save_figure(new_figure((2.0, 2.0)), Path(tempfile.mkdtemp()) / "a.png", 50, False).name
+        'a.png'
+    """
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     fmt = out.suffix.lstrip(".").lower() or "png"
@@ -196,7 +212,7 @@ def plot_curve_panels(
         'p.png'
     """
     _non_empty(panels, "panels")
-    fig = _figure(figsize or (7.0 * len(panels), 4.5))
+    fig = new_figure(figsize or (7.0 * len(panels), 4.5))
     axes = fig.subplots(1, len(panels), squeeze=False)[0]
     for ax, (title, curves) in zip(axes, panels.items(), strict=True):
         _non_empty(curves, f"panel {title!r}")
@@ -204,7 +220,7 @@ def plot_curve_panels(
         ax.set_xlabel(xlabel)
         ax.set_title(f"{title} (mean ± {confidence:.0%} CI)")
     axes[0].set_ylabel(ylabel)
-    return _save(fig, path, dpi, return_fig)
+    return save_figure(fig, path, dpi, return_fig)
 
 
 def plot_violins(
@@ -251,7 +267,7 @@ def plot_violins(
             raise ValueError(f"reward {name!r} has no finite values to plot")
         data.append(arr)
     colors = _colors(len(data))
-    fig = _figure(figsize)
+    fig = new_figure(figsize)
     ax = fig.add_subplot()
     pos = np.arange(1, len(data) + 1)
     spread = [i for i, arr in enumerate(data) if np.ptp(arr) > 0]
@@ -277,7 +293,7 @@ def plot_violins(
     if legend:
         handles = [Patch(facecolor=c, edgecolor="black", label=lb) for c, lb in zip(colors, counted, strict=True)]
         ax.legend(handles=handles, loc="best")
-    return _save(fig, path, dpi, return_fig)
+    return save_figure(fig, path, dpi, return_fig)
 
 
 def plot_tac(
@@ -316,7 +332,7 @@ def plot_tac(
     _non_empty(tac_by_reward, "tac_by_reward")
     names = list(tac_by_reward)
     colors = _colors(len(names))
-    fig = _figure(figsize)
+    fig = new_figure(figsize)
     ax = fig.add_subplot()
     for i, (name, value) in enumerate(tac_by_reward.items()):
         seeds = np.atleast_1d(np.asarray(value, dtype=np.float64))
@@ -346,4 +362,4 @@ def plot_tac(
     ax.grid(axis="y", alpha=0.3)
     if legend:
         ax.legend(loc="best")
-    return _save(fig, path, dpi, return_fig)
+    return save_figure(fig, path, dpi, return_fig)

@@ -11,15 +11,22 @@ The summary of a reward (see :func:`summarize`), over the :class:`~revolverl.eva
 of each seed:
 
 * ``F_post`` and ``final_train``: mean ± t-interval over seeds of F_post and of
-  the final training fitness (mean of the last 10% of frames);
+  the final training fitness (mean of the last 10% of frames); ``F_post_per_seed``: each seed's
+  F_post (``seed`` and ``F_post``, in one order), what the seed-level tests and the book's
+  cross-task aggregate (:mod:`revolverl.analysis.aggregate`) read;
 * ``frames_to_threshold``: per seed, the first frame where training fitness
   reaches ``start + fraction * (final - start)`` of that seed's own curve;
 * ``stability``: per seed, the variance of the episodic fitness of every training
   episode (the paper's definition: episodes, not per-iteration means);
 * ``tac``: Pearson TAC over all evaluation episodes of all seeds (pooled, so it
   also ranks the policies of different seeds), and the mean of per-seed TACs;
-* ``pvalue``: permutation test of evaluation-episode fitness against the
-  reference reward (the first one), ``n_permutations`` permutations.
+* ``vs_reference``: the reward against the reference (the first one), on the seed as the unit of
+  replication (:func:`seed_tests`): the exact permutation test over per-seed F_post (``seed_pvalue``,
+  unpaired, two-sided: the verdict's test at :data:`ALPHA`), the exact sign-flip test over the
+  per-seed differences on the seeds both trained on (``paired_pvalue``), the seeds won
+  (``seeds_won`` of ``seeds_paired``) and the ``verdict``; beside them the permutation test of the
+  evaluation episodes of all seeds pooled (``pvalue``, ``difference``: ``n_permutations`` random
+  permutations), which treats one policy's near-copy greedy episodes as independent samples.
 """
 
 from __future__ import annotations
@@ -33,7 +40,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from revolverl.analysis.curves import final_performance, frames_to_threshold, stability
-from revolverl.analysis.stats import mean_ci, permutation_test
+from revolverl.analysis.stats import (
+    mean_ci,
+    paired_permutation_test,
+    permutation_test,
+    seed_permutation_test,
+    seeds_won,
+)
 from revolverl.analysis.tac import tac
 
 if TYPE_CHECKING:  # analysis reads records; it imports nothing that trains
@@ -62,12 +75,73 @@ def training_curve(run: RunRecord) -> tuple[np.ndarray, np.ndarray]:
     return rows[keep, 0], rows[keep, 1]
 
 
-def _ci(values: Sequence[float]) -> dict[str, float]:
+ALPHA = 0.05  # the level of the seed-level verdict
+
+
+def ci_dict(values: Sequence[float]) -> dict[str, float]:
+    """The mean and 95% t-interval of the finite values as the tables' JSON holds them: mean, low, high, n.
+
+    Examples:
+        >>> ci_dict([1.0, float("nan"), 3.0])["mean"], ci_dict([])["n"]
+        (2.0, 0)
+    """
     v = np.asarray([x for x in values if math.isfinite(x)], dtype=float)
     if v.size == 0:
         return {"mean": math.nan, "low": math.nan, "high": math.nan, "n": 0}
     ci = mean_ci(v)
     return {"mean": float(ci.mean), "low": float(ci.low), "high": float(ci.high), "n": int(v.size)}
+
+
+def verdict(difference: float, pvalue: float, alpha: float = ALPHA) -> str:
+    """``better``, ``worse`` (two-sided ``pvalue < alpha``, by the sign of ``difference``) or ``no difference``.
+
+    Examples:
+        >>> verdict(2.0, 0.008), verdict(-2.0, 0.024), verdict(1.0, 0.18)
+        ('better', 'worse', 'no difference')
+    """
+    if not pvalue < alpha:
+        return "no difference"
+    return "better" if difference > 0 else "worse"
+
+
+def seed_tests(
+    seeds_a: dict[int, float], seeds_b: dict[int, float], n_permutations: int = 100_000, seed: int = 0
+) -> dict[str, Any]:
+    """One reward's per-seed F_post (seed -> value) against the reference's: the seed-level statistics.
+
+    Args:
+        seeds_a: training seed -> F_post under the reward.
+        seeds_b: the same under the reference.
+        n_permutations: random permutations where an exact test has too many (Monte Carlo).
+        seed: seed of those draws.
+
+    Returns:
+        ``seed_difference`` (difference of the means of per-seed F_post), ``seed_pvalue`` (exact
+        unpaired test, :func:`~revolverl.analysis.stats.seed_permutation_test`), ``seed_exact``,
+        ``paired_pvalue`` (sign flips on the seeds both have,
+        :func:`~revolverl.analysis.stats.paired_permutation_test`; NaN without one), ``seeds_won``,
+        ``seeds_paired`` and the ``verdict`` on ``seed_pvalue`` at :data:`ALPHA`.
+
+    Examples:
+        >>> t = seed_tests({0: 5.0, 1: 6.0, 2: 7.0, 3: 8.0, 4: 9.0}, {0: 0.0, 1: 1.0, 2: 2.0, 3: 3.0, 4: 4.0})
+        >>> round(t["seed_pvalue"], 4), t["paired_pvalue"], t["seeds_won"], t["verdict"]
+        (0.0079, 0.0625, 5, 'better')
+    """
+    a = [v for v in seeds_a.values() if math.isfinite(v)]
+    b = [v for v in seeds_b.values() if math.isfinite(v)]
+    common = sorted(k for k in seeds_a if k in seeds_b and math.isfinite(seeds_a[k]) and math.isfinite(seeds_b[k]))
+    pa, pb = [seeds_a[k] for k in common], [seeds_b[k] for k in common]
+    unpaired = seed_permutation_test(a, b, n=n_permutations, seed=seed)
+    paired = paired_permutation_test(pa, pb, n=n_permutations, seed=seed) if common else None
+    return {
+        "seed_difference": unpaired.statistic,
+        "seed_pvalue": unpaired.pvalue,
+        "seed_exact": unpaired.exact,
+        "paired_pvalue": math.nan if paired is None else paired.pvalue,
+        "seeds_won": seeds_won(pa, pb),
+        "seeds_paired": len(common),
+        "verdict": verdict(unpaired.statistic, unpaired.pvalue),
+    }
 
 
 def _tac(returns: Sequence[float], scores: Sequence[float]) -> float:
@@ -115,36 +189,73 @@ def summarize(
             returns += ep.get("return", [])
             scores += ep.get("fitness", [])
             penalties += ep.get("penalty", [])
-        test = None
+        per_seed = {run.seed: run.F_post for run in rs}
+        vs = None
         if r != reference and pooled[r].size and pooled[reference].size:
             test = permutation_test(pooled[r], pooled[reference], n=n_permutations, seed=seed)
+            vs = {"difference": test.statistic, "pvalue": test.pvalue}
+            vs |= seed_tests(per_seed, {run.seed: run.F_post for run in by_reward[reference]}, n_permutations, seed)
         failed = [run for run in runs if run.reward == r and run.error is not None]
         out[r] = {
             "label": reward_label(r),
             "seeds": len(rs),
             "failed": len(failed),
-            "F_post": _ci([run.F_post for run in rs]),
-            "F_train": _ci([run.F_train for run in rs]),
-            "final_train": _ci(finals),
-            "frames_to_threshold": _ci([s for s in speeds if math.isfinite(s)]),
+            "F_post": ci_dict([run.F_post for run in rs]),
+            "F_post_per_seed": {"seed": sorted(per_seed), "F_post": [per_seed[k] for k in sorted(per_seed)]},
+            "F_train": ci_dict([run.F_train for run in rs]),
+            "final_train": ci_dict(finals),
+            "frames_to_threshold": ci_dict([s for s in speeds if math.isfinite(s)]),
             "threshold_reached": sum(math.isfinite(s) for s in speeds),
-            "stability": _ci(stab),
+            "stability": ci_dict(stab),
             "tac": _tac(returns, scores),
-            "tac_per_seed": _ci(seed_tacs),
-            "penalty": _ci(penalties),
-            "frames": _ci([float(run.frames) for run in rs]),
-            "search_frames": _ci([float(run.search_frames or run.frames) for run in rs]),
-            "vs_reference": None if test is None else {"difference": test.statistic, "pvalue": test.pvalue},
+            "tac_per_seed": ci_dict(seed_tacs),
+            "penalty": ci_dict(penalties),
+            "frames": ci_dict([float(run.frames) for run in rs]),
+            "search_frames": ci_dict([float(run.search_frames or run.frames) for run in rs]),
+            "vs_reference": vs,
         }
     return out
 
 
-def _fmt(ci: dict[str, float], digits: int = 4) -> str:
+def fmt_ci(ci: dict[str, float], digits: int = 4, interval: bool = False) -> str:
+    """A :func:`ci_dict` for a table: ``mean ± half-width`` (``interval``: ``mean [low, high]``), ``n/a`` if empty.
+
+    Examples:
+        >>> ci = ci_dict([1.0, 2.0, 3.0])
+        >>> fmt_ci(ci), fmt_ci(ci, interval=True), fmt_ci(ci_dict([2.5]))
+        ('2 ± 2.5', '2 [-0.4841, 4.484]', '2.5')
+    """
     if not ci["n"]:
         return "n/a"
     if ci["n"] == 1 or not math.isfinite(ci["low"]):
         return f"{ci['mean']:.{digits}g}"
+    if interval:
+        return f"{ci['mean']:.{digits}g} [{ci['low']:.{digits}g}, {ci['high']:.{digits}g}]"
     return f"{ci['mean']:.{digits}g} ± {(ci['high'] - ci['low']) / 2:.2g}"
+
+
+def _p(value: float) -> str:
+    return "n/a" if not math.isfinite(value) else f"{value:.2g}"
+
+
+def vs_reference_rows(summary: dict[str, dict[str, Any]]) -> list[str]:
+    """The markdown rows (head included) of each reward against the reference: seed-level tests, verdict, pooled p."""
+    lines = [
+        "| reward | Δ F_post (seed means) | p (seeds, exact) | p (paired seeds) | seeds won "
+        f"| verdict (seed-level, α = {ALPHA:g}) | p (pooled episodes) |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for s in summary.values():
+        vs = s["vs_reference"]
+        if vs is None:
+            continue
+        exact = "" if vs["seed_exact"] else " (Monte Carlo)"
+        lines.append(
+            f"| `{s['label']}` | {vs['seed_difference']:+.4g} | {_p(vs['seed_pvalue'])}{exact} "
+            f"| {_p(vs['paired_pvalue'])} | {vs['seeds_won']}/{vs['seeds_paired']} | {vs['verdict']} "
+            f"| {_p(vs['pvalue'])} |"
+        )
+    return lines
 
 
 def markdown(summary: dict[str, dict[str, Any]], env: str, algo: str, seeds: int, threshold: float) -> str:
@@ -155,22 +266,31 @@ def markdown(summary: dict[str, dict[str, Any]], env: str, algo: str, seeds: int
         "",
         f"{algo} on {seeds} seeds per reward; ± is the half-width of the 95% t-interval over seeds.",
         f"Speed: frames until training fitness first reaches {threshold:.0%} of the way from its start to its",
-        f"final level (seeds that reach it). p: permutation test of evaluation-episode fitness against `{reference}`.",
+        "final level (seeds that reach it).",
         "",
         "| reward | F_post | F_train | final training fitness | frames to threshold (reached) "
-        "| stability (var. of episodic fitness) "
-        "| TAC (pooled) | TAC per seed | p vs reference |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| stability (var. of episodic fitness) | TAC (pooled) | TAC per seed |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for s in summary.values():
-        vs = s["vs_reference"]
-        p = "—" if vs is None else f"{vs['pvalue']:.2g} (Δ {vs['difference']:+.4g})"
         tac_pooled = "n/a" if not math.isfinite(s["tac"]) else f"{s['tac']:.3f}"
         lines.append(
-            f"| `{s['label']}` | {_fmt(s['F_post'])} | {_fmt(s['F_train'])} | {_fmt(s['final_train'])} "
-            f"| {_fmt(s['frames_to_threshold'], 3)} ({s['threshold_reached']}/{s['seeds']}) "
-            f"| {_fmt(s['stability'], 3)} | {tac_pooled} | {_fmt(s['tac_per_seed'], 3)} | {p} |"
+            f"| `{s['label']}` | {fmt_ci(s['F_post'])} | {fmt_ci(s['F_train'])} | {fmt_ci(s['final_train'])} "
+            f"| {fmt_ci(s['frames_to_threshold'], 3)} ({s['threshold_reached']}/{s['seeds']}) "
+            f"| {fmt_ci(s['stability'], 3)} | {tac_pooled} | {fmt_ci(s['tac_per_seed'], 3)} |"
         )
+    if any(s["vs_reference"] for s in summary.values()):
+        lines += [
+            "",
+            f"Against `{summary[reference]['label']}`, the seed the unit of replication: Δ is the difference of the",
+            "means of per-seed F_post; p (seeds) the exact two-sided permutation test over per-seed F_post (every",
+            "split of the seeds; the verdict's test); p (paired seeds) the exact sign-flip test over the per-seed",
+            "differences on the seeds both trained on (5 pairs cannot go below 0.0625); seeds won: seeds where the",
+            "reward's F_post is higher. p (pooled episodes): every evaluation episode of every seed as one sample,",
+            "random permutations; one policy's greedy episodes are near copies, so it overstates the evidence.",
+            "",
+            *vs_reference_rows(summary),
+        ]
     failed = {s["label"]: s["failed"] for s in summary.values() if s["failed"]}
     if failed:
         lines += ["", f"Failed trainings (see comparison.json): {failed}"]
