@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import importlib.util
 import re
+import shlex
 import sys
 from pathlib import Path
 
@@ -242,3 +243,57 @@ def test_task_reference_lists_every_task_and_its_features():
         for feature in task.features:
             assert f"`{feature}`" in section, f"{name}: feature {feature} missing"
     assert "### `mountain_car_continuous` " in page  # a task conf/env/ defines in config alone
+
+
+# ---------------------------------------------------------------------------------------------
+# the commands the pages give
+
+
+def _main_job_args() -> list[str]:
+    """The overrides ``scripts/run.sh`` runs with no arguments."""
+    text = (ROOT / "scripts" / "run.sh").read_text()
+    return shlex.split(re.search(r"^\s*set -- (.*)$", text, flags=re.MULTILINE).group(1))
+
+
+def _one_job(arg: str) -> str:
+    """A sweep's override as its first job's (``seed=0,1,2`` -> ``seed=0``); lists and quoted values stay."""
+    key, sep, value = arg.partition("=")
+    if sep and "," in value and not value.startswith(("[", "'", '"')):
+        return f"{key}={value.split(',')[0]}"
+    return arg
+
+
+def _page_commands() -> list[tuple[str, str, list[str]]]:
+    """(where, recipe, overrides) of every ``recipes/{evolve,train,compare}.py`` and ``scripts/run.sh``
+    line in the pages' bash blocks (the committed results' own folders left out)."""
+    out = []
+    for page in sorted((ROOT / "docs").rglob("*.md")):
+        rel = page.relative_to(ROOT / "docs")
+        if rel.parts[0] in ("results", "examples"):
+            continue
+        for block in re.findall(r"```bash\n(.*?)```", page.read_text(), flags=re.DOTALL):
+            for line in block.replace("\\\n", " ").splitlines():
+                found = re.search(r"(?:recipes/(evolve|train|compare)\.py|scripts/run\.sh)(.*)", line.split("  #")[0])
+                if not found:
+                    continue
+                args = shlex.split(re.sub(r"<[^>]*>", "x", found.group(2)))  # placeholders: <run>, <head>
+                if any(a.startswith("--") for a in args):
+                    continue  # --config-dir: a folder of the reader's own
+                if found.group(1) is None and not args:
+                    args = _main_job_args()
+                args = [_one_job(a) for a in args if a != "-m" and not a.startswith(("hydra/", "hydra."))]
+                out.append((f"{rel}: {line.strip()[:80]}", found.group(1) or "evolve", args))
+    return out
+
+
+@pytest.mark.parametrize(("where", "recipe", "args"), _page_commands(), ids=lambda x: x if isinstance(x, str) else "")
+def test_the_pages_commands_compose_and_load(where, recipe, args):
+    """Every command a page gives is a config its recipe accepts: the keys exist and the values check."""
+    import torch
+
+    from revolverl.api import config
+
+    if not torch.cuda.is_available():
+        args = [a for a in args if a != "algo.device=cuda"]  # the GPU page's command, on a CPU machine
+    schema = {"evolve": config.EvolveConfig, "compare": config.CompareConfig, "train": config.TrainConfig}[recipe]
+    config.load(schema, compose_config(recipe, args))
