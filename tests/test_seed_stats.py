@@ -14,7 +14,7 @@ from revolverl.analysis import aggregate as agg_mod
 from revolverl.analysis import stats as stats_mod
 from revolverl.analysis.aggregate import aggregate, plot_aggregate, task_scores
 from revolverl.analysis.stats import paired_permutation_test, seed_permutation_test, seeds_won
-from revolverl.analysis.summary import markdown, seed_tests, summarize, verdict
+from revolverl.analysis.summary import markdown, seed_tests, seed_verdict, summarize
 from revolverl.evaluation.records import RunRecord
 
 
@@ -67,7 +67,7 @@ def test_seed_test_smallest_p_of_5_against_5_and_the_issue_cases():
     evolved, original = [-0.09, -2.27, 1.43, 1.58, -1.26], [3.66, -0.02, 4.98, 4.75, 5.19]
     r = seed_permutation_test(evolved, original)
     assert r.count == 6 and r.pvalue == pytest.approx(6 / 252)
-    assert verdict(r.statistic, r.pvalue) == "worse"
+    assert seed_verdict(r.statistic, r.pvalue) == "worse"
 
 
 def test_seed_test_monte_carlo_beyond_max_exact():

@@ -92,11 +92,11 @@ def ci_dict(values: Sequence[float]) -> dict[str, float]:
     return {"mean": float(ci.mean), "low": float(ci.low), "high": float(ci.high), "n": int(v.size)}
 
 
-def verdict(difference: float, pvalue: float, alpha: float = ALPHA) -> str:
+def seed_verdict(difference: float, pvalue: float, alpha: float = ALPHA) -> str:
     """``better``, ``worse`` (two-sided ``pvalue < alpha``, by the sign of ``difference``) or ``no difference``.
 
     Examples:
-        >>> verdict(2.0, 0.008), verdict(-2.0, 0.024), verdict(1.0, 0.18)
+        >>> seed_verdict(2.0, 0.008), seed_verdict(-2.0, 0.024), seed_verdict(1.0, 0.18)
         ('better', 'worse', 'no difference')
     """
     if not pvalue < alpha:
@@ -140,7 +140,7 @@ def seed_tests(
         "paired_pvalue": math.nan if paired is None else paired.pvalue,
         "seeds_won": seeds_won(pa, pb),
         "seeds_paired": len(common),
-        "verdict": verdict(unpaired.statistic, unpaired.pvalue),
+        "verdict": seed_verdict(unpaired.statistic, unpaired.pvalue),
     }
 
 
