@@ -194,6 +194,27 @@ def test_task_scores_normalise_by_bounds_or_min_max(tmp_path):
     assert task_scores(tmp_path)["normalised_by"] == "min-max"
 
 
+def test_aggregate_book_skips_results_without_both_rewards(tmp_path):
+    pytest.importorskip("rliable")
+    from revolverl.analysis.aggregate import aggregate_book, book_tasks
+
+    def result(name, env, rewards):
+        (tmp_path / name).mkdir()
+        per_seed = {"seed": [0, 1, 2], "F_post": [1.0, 2.0, 3.0]}
+        data = {"env": env, "compare": {"rewards": {k: {"label": v, "F_post_per_seed": per_seed} for k, v in rewards}}}
+        (tmp_path / name / "tables.json").write_text(json.dumps(data))
+
+    result("a", "taxi", [("original", "original"), ("relara", "relara")])  # no evolved program
+    assert book_tasks(tmp_path) == [] and aggregate_book(tmp_path) is None
+    assert not (tmp_path / "aggregate.json").exists()
+    result("b", "hopper", [("original", "original"), ("expr:x", "evolved: x")])
+    result("c", "hopper", [("original", "original"), ("expr:y", "evolved: y")])  # the env's first result counts
+    out = aggregate_book(tmp_path, reps=20)
+    assert list(out["tasks"]) == ["hopper"] and out["tasks"]["hopper"]["result"] == "b"
+    assert out["probability_of_improvement"]["hopper"]["value"] == 0.5  # equal scores: rliable's tie
+    assert {p.name for p in tmp_path.glob("aggregate.*")} == {"aggregate.json", "aggregate.md", "aggregate.png"}
+
+
 def test_plot_aggregate_writes_a_png(tmp_path):
     pytest.importorskip("rliable")
     from matplotlib.image import imread

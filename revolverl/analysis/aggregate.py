@@ -99,13 +99,18 @@ def task_scores(folder: str | Path) -> dict[str, Any]:
 
 
 def book_tasks(root: str | Path) -> list[dict[str, Any]]:
-    """:func:`task_scores` of each environment's first result with a PPO comparison (as ``table2.md``)."""
+    """:func:`task_scores` of each environment's first result with a PPO comparison (as ``table2.md``).
+
+    A comparison without both one evolved program and the original reward is left out.
+    """
     seen, out = set(), []
     for path in sorted(Path(root).glob("*/tables.json")):
         data = json.loads(path.read_text())
         if "compare" in data and data.get("env") and data["env"] not in seen:
             seen.add(data["env"])
-            out.append(task_scores(path.parent))
+            scores = task_scores(path.parent)
+            if EVOLVED in scores["scores"] and ORIGINAL in scores["scores"]:
+                out.append(scores)
     return out
 
 
@@ -226,10 +231,17 @@ def plot_aggregate(agg: dict[str, Any], path: str | Path, dpi: int = 150) -> Pat
     return save_figure(fig, path, dpi, False)
 
 
-def aggregate_book(root: str | Path, reps: int = REPS, seed: int = SEED) -> dict[str, Any]:
-    """Write ``<root>/aggregate.json``, ``aggregate.md`` and ``aggregate.png`` from the book's ``tables.json``."""
+def aggregate_book(root: str | Path, reps: int = REPS, seed: int = SEED) -> dict[str, Any] | None:
+    """Write ``<root>/aggregate.json``, ``aggregate.md`` and ``aggregate.png`` from the book's ``tables.json``.
+
+    Returns:
+        The :func:`aggregate`, or None (nothing written) where no result compares an evolved program
+        with the original reward.
+    """
     root = Path(root)
     tasks = book_tasks(root)
+    if not tasks:
+        return None
     agg = aggregate(tasks, reps=reps, seed=seed)
     write_json(root / "aggregate.json", agg)
     plot_aggregate(agg, root / "aggregate.png")
