@@ -19,8 +19,10 @@ from revolverl.evaluation import read_journal
 from revolverl.gp import RewardProgram
 from revolverl.runtime import RunDirBusy, RunLock
 
+# select.top_k=0: the search's own choice, and (experiment=quick's compare_original) the original reward and the
+# best program retrained on the search's seeds; validated selection has its tests in test_selection.py
 TINY = ["env=mock", "experiment=quick", "evaluator=serial", "gp.pop=4", "gp.generations=2", "algo.frames=1024",
-        "algo.frames_per_batch=512", "logger.mode=disabled"]  # fmt: skip
+        "algo.frames_per_batch=512", "logger.mode=disabled", "select.top_k=0"]  # fmt: skip
 
 
 def _journal(run: Path) -> list[dict]:

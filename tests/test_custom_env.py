@@ -8,6 +8,7 @@ imported first in the recipe's process and in its workers.
 """
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -101,14 +102,14 @@ def test_evolve_recipe_on_an_env_described_only_in_a_yaml_file(tmp_path):
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=HERE.parent,
                           env={**os.environ, "PYTHONPATH": path})  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
-    assert "best reward for reach:" in proc.stdout
+    assert "reward for reach:" in proc.stdout and "verdict: " in proc.stdout  # validated selection's verdict
     for name in ("evaluations.jsonl", "checkpoint.json", "logbook.csv", "best_reward.json", "hall_of_fame.json",
-                 "summary.md", "original_reward.json", "config.yaml"):  # fmt: skip
+                 "summary.md", "validation.json", "config.yaml"):  # fmt: skip
         assert (run / name).is_file(), name
     best = json.loads((run / "best_reward.json").read_text())
     assert best["metadata"]["task"] == "reach" and set(best["features"]) >= {"x", "prev_x", "ctrl_0", "distance"}
     assert '"error": null' in (run / "evaluations.jsonl").read_text()
-    assert "Against the original reward" in (run / "summary.md").read_text()
+    assert "## Validation" in (run / "summary.md").read_text()
 
     # report, and the evolved reward exported through the gymnasium wrapper (the task from the same file)
     from revolverl import tasks
@@ -161,9 +162,12 @@ def test_python_route_register_and_the_api_with_halving_and_population_jobs(tmp_
     assert tasks.get("reach_py") is task and "reach_py" in tasks.names()
     cfg = {"env": {"name": "reach_py"}, "gp": {"pop": 4, "generations": 1, "fidelity": {"kind": "halving",
            "eta": 2, "rungs": 2}}, "fitness": {"seeds": 1}, "algo": TINY_ALGO, "logger": {"mode": "disabled"},
-           "evaluator": {"backend": "processes", "workers": 1, "batch": 4}, "compare_original": True}  # fmt: skip
+           "evaluator": {"backend": "processes", "workers": 1, "batch": 4},
+           "select": {"top_k": 2, "seeds": 2}}  # fmt: skip
     result = revolverl.evolve(cfg, out=tmp_path / "run", progress=False)
-    assert result.generations == 1 and result.reference is not None
+    # validation trains its two programs as one population job (batch 4 // 2 seeds) beside the original's runs
+    assert result.generations == 1 and result.validation is not None and len(result.validation.candidates) == 2
+    assert all(math.isfinite(f) for c in result.validation.candidates for f in c.figures.values())
     assert all(r.error is None for r in result.results.values()), [r.error for r in result.results.values()]
     with pytest.raises(ValueError, match="'reach_py' is registered twice"):
         tasks.register(_reach_task("reach_py"))

@@ -196,7 +196,8 @@ def test_serial_and_process_backends_agree():
 
 
 def _evolve(tmp_path, *args, wait=True):
-    tiny = ["gp.pop=6", "gp.generations=3", "algo.frames=1024", "algo.frames_per_batch=512", "logger.mode=disabled"]
+    tiny = ["gp.pop=6", "gp.generations=3", "algo.frames=1024", "algo.frames_per_batch=512", "logger.mode=disabled",
+            "select.top_k=2", "select.seeds=2"]
     flags = [a for a in args if a.startswith("-")]
     args = [a for a in args if not a.startswith("-")]
     cmd = [
@@ -233,11 +234,12 @@ def test_evolve_recipe_outputs_and_sigkill_resume(tmp_path):
         assert (full / name).is_file(), name
     best = RewardProgram.load(full / "best_reward.json")
     assert best.metadata["task"] == "mock" and "fitness" in best.metadata
-    # experiment=quick compares with the original reward, trained with the same settings
-    reference = json.loads((full / "original_reward.json").read_text())
-    assert reference["post_episodes"] == 10 and math.isfinite(reference["F_total"])
-    assert "| original reward |" in (full / "summary.md").read_text()
-    assert "original reward" in proc.stdout.splitlines()[-1]
+    # validated selection (on by default) checks the top programs against the original reward on fresh seeds
+    validation = json.loads((full / "validation.json").read_text())
+    assert validation["seeds"] == [250, 251] and len(validation["candidates"]) == 2
+    assert all(math.isfinite(v) for v in validation["original"].values())
+    assert "## Validation" in (full / "summary.md").read_text()
+    assert proc.stdout.splitlines()[-1].startswith("verdict: ")
     assert len(_journal_keys(full)) == len(set(_journal_keys(full)))
     # kill the same run once its first generation is checkpointed, then resume it
     killed = tmp_path / "killed"

@@ -61,9 +61,12 @@ class EvolveResult:
             figs = [x for x in v.best.figures.values() if math.isfinite(x)]
             orig = [x for x in v.original.values() if math.isfinite(x)]
             mean = lambda xs: f"{sum(xs) / len(xs):.4g}" if xs else "n/a"  # noqa: E731
+            search = self.logbook[-1].frames if self.logbook else 0
+            share = v.trained_frames / max(1, v.trained_frames + search)
             out.append(f"validation on seeds {v.seeds} ({v.frames:,} frames each): {what} {mean(figs)} against "
                        f"the original reward's {mean(orig)}; advantage {advantage_text(v.best)} (mean [95% "
-                       f"t-interval], paired by seed; chosen of {len(v.candidates)})")  # fmt: skip
+                       f"t-interval], paired by seed; chosen of {len(v.candidates)}); {v.trained_frames:,} frames, "
+                       f"{share:.0%} of the run's, {v.wall_time:.0f} s")  # fmt: skip
             out.append(f"verdict: {v.says}")
             if v.verdict == "worse":  # say it first: the reward handed back is not the one to use
                 out.insert(0, f"verdict: {v.says} (the original reward's {what} is higher on the validation seeds)")
