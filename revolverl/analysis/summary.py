@@ -120,27 +120,31 @@ def seed_tests(
         unpaired test, :func:`~revolverl.analysis.stats.seed_permutation_test`), ``seed_exact``,
         ``paired_pvalue`` (sign flips on the seeds both have,
         :func:`~revolverl.analysis.stats.paired_permutation_test`; NaN without one), ``seeds_won``,
-        ``seeds_paired`` and the ``verdict`` on ``seed_pvalue`` at :data:`ALPHA`.
+        ``seeds_paired`` and the ``verdict`` on ``seed_pvalue`` at :data:`ALPHA`. Without a finite
+        value on either side the p-values are NaN and the verdict ``no difference``.
 
     Examples:
         >>> t = seed_tests({0: 5.0, 1: 6.0, 2: 7.0, 3: 8.0, 4: 9.0}, {0: 0.0, 1: 1.0, 2: 2.0, 3: 3.0, 4: 4.0})
         >>> round(t["seed_pvalue"], 4), t["paired_pvalue"], t["seeds_won"], t["verdict"]
         (0.0079, 0.0625, 5, 'better')
+        >>> seed_tests({0: float("nan")}, {0: 1.0})["verdict"]
+        'no difference'
     """
     a = [v for v in seeds_a.values() if math.isfinite(v)]
     b = [v for v in seeds_b.values() if math.isfinite(v)]
     common = sorted(k for k in seeds_a if k in seeds_b and math.isfinite(seeds_a[k]) and math.isfinite(seeds_b[k]))
     pa, pb = [seeds_a[k] for k in common], [seeds_b[k] for k in common]
-    unpaired = seed_permutation_test(a, b, n=n_permutations, seed=seed)
+    unpaired = seed_permutation_test(a, b, n=n_permutations, seed=seed) if a and b else None
     paired = paired_permutation_test(pa, pb, n=n_permutations, seed=seed) if common else None
+    difference, pvalue = (math.nan, math.nan) if unpaired is None else (unpaired.statistic, unpaired.pvalue)
     return {
-        "seed_difference": unpaired.statistic,
-        "seed_pvalue": unpaired.pvalue,
-        "seed_exact": unpaired.exact,
+        "seed_difference": difference,
+        "seed_pvalue": pvalue,
+        "seed_exact": unpaired is not None and unpaired.exact,
         "paired_pvalue": math.nan if paired is None else paired.pvalue,
         "seeds_won": seeds_won(pa, pb),
         "seeds_paired": len(common),
-        "verdict": seed_verdict(unpaired.statistic, unpaired.pvalue),
+        "verdict": seed_verdict(difference, pvalue),
     }
 
 
@@ -249,7 +253,7 @@ def vs_reference_rows(summary: dict[str, dict[str, Any]]) -> list[str]:
         vs = s["vs_reference"]
         if vs is None:
             continue
-        exact = "" if vs["seed_exact"] else " (Monte Carlo)"
+        exact = "" if vs["seed_exact"] or not math.isfinite(vs["seed_pvalue"]) else " (Monte Carlo)"
         lines.append(
             f"| `{s['label']}` | {vs['seed_difference']:+.4g} | {_p(vs['seed_pvalue'])}{exact} "
             f"| {_p(vs['paired_pvalue'])} | {vs['seeds_won']}/{vs['seeds_paired']} | {vs['verdict']} "
