@@ -82,7 +82,7 @@ CASES = [
         "gp.fidelity.eta=1 is invalid: must be an integer >= 2",
     ),
     ("evolve", ["gp.fidelity=halving"], "gp.fidelity='halving' is invalid: a group of ['kind', 'eta', 'rungs']"),
-    ("evolve", ["evaluator.batch=0"], "evaluator.batch=0 is invalid: must be an integer >= 1"),
+    ("evolve", ["evaluator.batch=0"], "evaluator.batch=0 is invalid: must be auto or an integer >= 1"),
     ("evolve", ["evaluator.timeout=-1"], "evaluator.timeout=-1.0 is invalid"),
     ("evolve", ["logger.mode=loud"], "logger.mode='loud'; accepted: ['offline', 'online', 'disabled']"),
     ("compare", ["env=mock", "seeds=0"], "seeds=0 is invalid: must be an integer >= 1"),

@@ -196,8 +196,15 @@ def test_serial_and_process_backends_agree():
 
 
 def _evolve(tmp_path, *args, wait=True):
-    tiny = ["gp.pop=6", "gp.generations=3", "algo.frames=1024", "algo.frames_per_batch=512", "logger.mode=disabled",
-            "select.top_k=2", "select.seeds=2"]
+    tiny = [
+        "gp.pop=6",
+        "gp.generations=3",
+        "algo.frames=1024",
+        "algo.frames_per_batch=512",
+        "logger.mode=disabled",
+        "select.top_k=2",
+        "select.seeds=2",
+    ]
     flags = [a for a in args if a.startswith("-")]
     args = [a for a in args if not a.startswith("-")]
     cmd = [
@@ -480,3 +487,37 @@ def test_halving_a_failed_survivor_sets_no_floor():
         [RewardProgram.from_string(t, features) for t in ("x_velocity", "position", "ctrl_cost")]
     )
     assert [r.fitness for r in results] == [-1e9, 2.0, 1.0] and results[0].error == "boom"
+
+
+def test_evaluator_batch_auto_forms_population_jobs_for_ppo_and_single_runs_for_dqn(tmp_path, monkeypatch):
+    """The default evaluator.batch=auto: PPO programs go out as population jobs, DQN's as single runs (said once)."""
+    import warnings
+
+    import revolverl
+    from revolverl.evaluation import evaluator as ev
+
+    learners = []
+    batch = ev.evaluate_batch
+
+    def spy(spec, expressions, *args):
+        learners.append(len(expressions) * len(spec.seeds))
+        return batch(spec, expressions, *args)
+
+    monkeypatch.setattr(ev, "evaluate_batch", spy)
+    base = {"gp": {"pop": 4, "generations": 0}, "fitness": {"seeds": 2}, "select": {"top_k": 0},
+            "evaluator": {"backend": "serial"}, "logger": {"mode": "disabled"}}  # fmt: skip
+    revolverl.evolve({**base, "env": {"name": "mock"}, "algo": MOCK_ALGO}, out=tmp_path / "ppo", progress=False)
+    programs = read_journal(tmp_path / "ppo" / "evaluations.jsonl")
+    assert learners and sum(learners) == 2 * len(programs) and max(learners) <= 16  # AUTO_LEARNERS a job
+    learners.clear()
+    dqn = {
+        **base,
+        "env": {"name": "taxi", "options": {"native": True}},
+        "algo": {"name": "dqn", "frames": 512, "learning_starts": 128, "buffer_size": 512, "eval_episodes": 1},
+    }
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        revolverl.evolve(dqn, out=tmp_path / "dqn", progress=False)
+    said = [w for w in caught if "evaluator.batch=auto: algo=dqn has no population jobs" in str(w.message)]
+    assert len(said) == 1 and learners == []  # said once; no population job
+    assert all(r.error is None and len(r.seeds) == 2 for r in read_journal(tmp_path / "dqn" / "evaluations.jsonl"))

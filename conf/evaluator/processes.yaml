@@ -1,4 +1,5 @@
-# One worker process per core (workers: null), each training one program at a time.
+# One worker process per core (workers: null); batch: auto trains PPO programs as population jobs
+# spread over the workers (single runs for DQN).
 # Keys (backend, workers, address, retries, timeout, batch): revolverl.api.config.EvaluatorConfig.
 defaults:
   - schema

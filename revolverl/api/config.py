@@ -12,6 +12,7 @@ Settings the paper gives are marked *paper*; the others are ours.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
@@ -21,7 +22,8 @@ from omegaconf import DictConfig, OmegaConf
 from revolverl.evaluation import FITNESS_MODES, Fidelity
 from revolverl.evaluation.seeds import SEARCH, VALIDATION
 from revolverl.gp.evolution import EvolutionConfig
-from revolverl.rl import algo_config
+from revolverl.rl import PPOConfig, algo_config
+from revolverl.rl.algos import algo_name
 from revolverl.runtime.backends import BACKENDS
 from revolverl.runtime.config import structured
 from revolverl.runtime.tracking import MODES
@@ -89,6 +91,10 @@ class FitnessConfig:
 
 
 SELECT_METRICS = ("post", "fitness")
+# learners per population job under evaluator.batch=auto: the largest population bench/README.md measured
+# (K = 16, run as 2 x 8 on an evolve's 2 workers: 9.3-12.8x SB3 on Hopper, 13.4x on HalfCheetah), the jobs
+# spread as evenly as can be over the workers (Evaluator); one job of more learners was not measured faster
+AUTO_LEARNERS = 16
 
 
 @dataclass
@@ -137,7 +143,8 @@ class EvaluatorConfig:
         retries: further attempts for a training whose worker died or that timed out.
         timeout: seconds one training may run before its worker is stopped (null: no limit).
         batch: learners trained together in one population job (PPO): at most
-            ``batch // fitness.seeds`` programs a job; 1: one program a job.
+            ``batch // fitness.seeds`` programs a job; 1: one program a job (single runs); ``auto``:
+            :data:`AUTO_LEARNERS` for PPO, single runs for a learner without population jobs (DQN).
     """
 
     backend: str = "processes"
@@ -145,12 +152,40 @@ class EvaluatorConfig:
     address: str | None = None
     retries: int = 2
     timeout: float | None = None
-    batch: int = 1
+    batch: Any = "auto"  # auto | an integer >= 1 (Any: OmegaConf 2.3 has no int-or-str type)
 
     def __post_init__(self):
         BACKENDS.get(self.backend)  # an unknown kind: one error listing the accepted ones
-        if self.batch < 1:
-            raise ValueError(f"evaluator.batch={self.batch!r} is invalid: must be an integer >= 1")
+        if isinstance(self.batch, str) and self.batch.strip().isdigit():
+            self.batch = int(self.batch)
+        whole = isinstance(self.batch, int) and not isinstance(self.batch, bool)
+        if not (self.batch == "auto" or (whole and self.batch >= 1)):
+            raise ValueError(f"evaluator.batch={self.batch!r} is invalid: must be auto or an integer >= 1")
+
+    def learners(self, algo: Any) -> int:
+        """Learners per evaluation job for ``algo``: ``batch``, or what ``auto`` resolves to.
+
+        ``auto`` is :data:`AUTO_LEARNERS` for PPO (population jobs, as even as can be over the
+        workers: :class:`~revolverl.evaluation.Evaluator`) and 1 for a learner without population
+        jobs, which it says once.
+
+        Raises:
+            ValueError: an integer above 1 with a learner that has no population jobs.
+
+        Examples:
+            >>> from revolverl.rl import DQNConfig, PPOConfig
+            >>> EvaluatorConfig().learners(PPOConfig()), EvaluatorConfig(batch=12).learners(PPOConfig())
+            (16, 12)
+        """
+        population = isinstance(algo, PPOConfig)
+        if self.batch == "auto":
+            if not population:
+                warnings.warn(f"evaluator.batch=auto: algo={algo_name(algo)} has no population jobs; every program "
+                              "trains as single runs", stacklevel=2)  # fmt: skip
+            return AUTO_LEARNERS if population else 1
+        if self.batch > 1 and not population:
+            raise ValueError(f"evaluator.batch={self.batch} trains PPO populations; it needs algo=ppo")
+        return self.batch
 
 
 @dataclass

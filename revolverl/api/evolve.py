@@ -205,20 +205,19 @@ def evolve(
     task = make_task(cfg.env, algo)
     if cfg.gp.fidelity.kind != "full" and not isinstance(algo, PPOConfig):
         raise ValueError(f"gp.fidelity.kind={cfg.gp.fidelity.kind} resumes PPO learners; it needs algo=ppo")
-    if cfg.evaluator.batch > 1 and not isinstance(algo, PPOConfig):
-        raise ValueError(f"evaluator.batch={cfg.evaluator.batch} trains PPO populations; it needs algo=ppo")
+    learners = cfg.evaluator.learners(algo)  # evaluator.batch (auto: population jobs for PPO)
     out = run_dir(out, cfg.resume, CHECKPOINTS, "run directory")
     spec = EvalSpec(task=task.name, task_options=dict(cfg.env.options), task_object=task, algo=algo_dict(algo),
                     seeds=search_seeds(cfg.seed, cfg.fitness.seeds), mode=cfg.fitness.mode,
                     worst=cfg.fitness.worst, fidelity=cfg.gp.fidelity)  # fmt: skip
     with RunLock(out):
-        return _search(cfg, task, spec, out, progress)
+        return _search(cfg, task, spec, out, progress, learners)
 
 
-def _search(cfg: EvolveConfig, task: Any, spec: EvalSpec, out: Path, progress: bool) -> EvolveResult:
+def _search(cfg: EvolveConfig, task: Any, spec: EvalSpec, out: Path, progress: bool, learners: int) -> EvolveResult:
     meta = {"task": task.name, "seed": cfg.seed}
     backend = make_backend(cfg.evaluator)  # one worker pool for the search and the validation
-    evaluator = Evaluator(spec, backend, journal=out / "evaluations.jsonl", batch=cfg.evaluator.batch)
+    evaluator = Evaluator(spec, backend, journal=out / "evaluations.jsonl", batch=learners)
 
     def score(programs: list[RewardProgram]) -> list[EvalResult]:
         results = evaluator.evaluate(programs, gen=evo.gen + 1)
@@ -258,7 +257,7 @@ def _search(cfg: EvolveConfig, task: Any, spec: EvalSpec, out: Path, progress: b
             if progress:
                 print(f"validating {len(candidates)} programs and the original reward on {cfg.select.seeds} "
                       "validation seeds", flush=True)  # fmt: skip
-            validation = validate(cfg, spec, candidates, out, backend)
+            validation = validate(cfg, spec, candidates, out, backend, learners)
         elif cfg.compare_original:  # the original reward on the search's seeds, in parallel, journaled
             best = evo.best()[0]
             runs = evaluator.runs(["original", f"expr:{best}"], spec.seeds, detail=True)

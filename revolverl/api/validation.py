@@ -5,7 +5,7 @@ search's settings but the validation seeds (:func:`~revolverl.evaluation.validat
 full budget (or ``select.frames``) and its own journal, ``validation.jsonl``: each result is
 journaled as it ends and cached per (program key, budget) over those seeds and per (original,
 seed), so a run killed during validation and resumed trains only what had not finished.
-Programs train as population jobs where ``evaluator.batch > 1``; the original reward as
+Programs train as population jobs where ``evaluator.batch`` allows (``auto`` for PPO); the original reward as
 single-seed runs. The statistics and the choice are :mod:`revolverl.analysis.selection`'s.
 """
 
@@ -32,16 +32,22 @@ def _figure(record: RunRecord, metric: str) -> float:
 
 
 def validate(
-    cfg: EvolveConfig, spec: EvalSpec, candidates: list[tuple[RewardProgram, float]], out: Path, backend: Backend
+    cfg: EvolveConfig,
+    spec: EvalSpec,
+    candidates: list[tuple[RewardProgram, float]],
+    out: Path,
+    backend: Backend,
+    learners: int = 1,
 ) -> Validation:
     """Train ``candidates`` (program, search fitness) and the original reward on the validation seeds; choose.
 
     Args:
-        cfg: the evolve config (its ``select``, ``seed`` and ``evaluator.batch``).
+        cfg: the evolve config (its ``select`` and ``seed``).
         spec: the search's evaluation settings (task, learner, fitness mode).
         candidates: the distinct programs to validate, in hall-of-fame order, with their search fitness.
         out: the run directory (``validation.jsonl`` and ``validation.json`` go there).
         backend: the search's backend (kept open: the caller closes it).
+        learners: learners per job (``evaluator.batch`` resolved: above 1, population jobs).
 
     Returns:
         The :class:`~revolverl.analysis.selection.Validation` (also written to ``validation.json``).
@@ -50,7 +56,7 @@ def validate(
     seeds = validation_seeds(cfg.seed, sel.seeds)
     algo = {**spec.algo, "frames": sel.frames} if sel.frames is not None else dict(spec.algo)
     vspec = dataclasses.replace(spec, seeds=seeds, algo=algo, fidelity=Fidelity())
-    evaluator = Evaluator(vspec, backend, journal=out / JOURNAL, batch=cfg.evaluator.batch)
+    evaluator = Evaluator(vspec, backend, journal=out / JOURNAL, batch=learners)
     start = time.perf_counter()
     programs = [p for p, _ in candidates]
     results = evaluator.evaluate(programs)
