@@ -10,8 +10,9 @@ MuJoCo task it also measures the raw physics rate (``mj_step`` of ``frame_skip``
 the task's model, one core, times the cores) before and after each timed span, and prints the
 population's share of the mean of the two rates around it;
 ``--profile`` times the population's phases (physics, vectorised step, resets, policy,
-update) with wall-clock timers around them. ``--compile`` trains with ``algo.compile``.
-``--warmup`` frames per learner (default: one rollout's with ``--compile``, else none) are
+update) with wall-clock timers around them. ``--compile`` is ``algo.compile`` (``auto``, the default:
+each training as :func:`revolverl.rl.core.compiles` decides; ``true``, also a bare ``--compile``; ``false``).
+``--warmup`` frames per learner (default: one rollout's where the population compiles, else none) are
 trained first in each timing process, with the same shapes and untimed, so that a span measures
 the steady state an evolve's long-lived workers see, not the compilation; the warm-up's wall time
 is printed.
@@ -49,10 +50,14 @@ def make_task(args: argparse.Namespace):
 
 
 def config(args: argparse.Namespace, frames: int | None = None):
-    from revolverl.rl import PPOConfig
+    """The PPO settings of a timed training; ``frames`` (a warm-up's) keeps the timed training's ``compile``."""
+    import dataclasses
 
-    return PPOConfig(
-        frames=args.frames if frames is None else frames,
+    from revolverl.rl import PPOConfig
+    from revolverl.rl.core import compiles
+
+    cfg = PPOConfig(
+        frames=args.frames,
         frames_per_batch=args.frames_per_batch,
         num_envs=args.num_envs,
         minibatch_size=args.minibatch_size,
@@ -65,6 +70,10 @@ def config(args: argparse.Namespace, frames: int | None = None):
         compile=args.compile,
         threads=args.threads,
     )
+    if frames is None:
+        return cfg
+    # a warm-up compiles (or not) as the training it warms up, whatever its own length
+    return dataclasses.replace(cfg, frames=frames, compile=compiles(cfg, bool(make_task(args).discrete_actions)))
 
 
 def population_fps(args: argparse.Namespace) -> float:
@@ -261,24 +270,35 @@ def main() -> None:
         default=1,
         help="also time K learners as this many populations side by side (an evolve's workers)",
     )
-    ap.add_argument("--compile", action="store_true", help="algo.compile: the PPO step as one torch.compile graph")
+    ap.add_argument(
+        "--compile",
+        nargs="?",
+        const="true",
+        default="auto",
+        choices=["auto", "true", "false"],
+        help="algo.compile: the PPO step as torch.compile graphs (default auto; a bare --compile is true)",
+    )
     ap.add_argument("--profile", action="store_true", help="time the population's phases (a second run)")
     ap.add_argument(
         "--warmup",
         type=int,
         default=None,
-        help="frames per learner trained untimed first (default: --frames-per-batch with --compile, else 0)",
+        help="frames per learner trained untimed first (default: --frames-per-batch where it compiles, else 0)",
     )
     args = ap.parse_args()
+    from revolverl.rl.core import compiles
+
+    compiled = compiles(config(args), bool(make_task(args).discrete_actions))
     if args.warmup is None:
-        args.warmup = args.frames_per_batch if args.compile else 0
+        args.warmup = args.frames_per_batch if compiled else 0
     if args.warmup < 0:
         ap.error(f"--warmup={args.warmup}: frames per learner, 0 (none) or more")
     if args.sb3 and args.sequential_runs < 1:
         ap.error("--sb3 times SB3 over --sequential-runs runs: give at least 1")
     torch.set_num_threads(args.threads)
     print(f"{args.task}: K={args.k}, {args.frames} frames per learner, {args.num_envs} envs per learner, "
-          f"batches of {args.frames_per_batch}, minibatches of {args.minibatch_size}")  # fmt: skip
+          f"batches of {args.frames_per_batch}, minibatches of {args.minibatch_size}, "
+          f"--compile {args.compile}: the population {'compiles' if compiled else 'is eager'}")  # fmt: skip
     if args.sb3:
         peer = sb3_fps(args, args.sequential_runs)
         print(f"SB3 PPO, sequential:             {peer:9.0f} frames/s")

@@ -86,7 +86,8 @@ def test_batched_loss_and_step_equal_single_learners(name, entropy):
     """Learner k's loss and clipped Adam step in a population of 3 equal those of a population of one."""
     task = tasks.get(name)
     env = make_env(task, num_envs=4)
-    cfg = PPOConfig(entropy_coeff=entropy, max_grad_norm=0.05, minibatch_size=32)  # small: clipping is active
+    # small: clipping is active; eager (auto would compile mock's continuous step at the default 1M frames)
+    cfg = PPOConfig(entropy_coeff=entropy, max_grad_norm=0.05, minibatch_size=32, compile=False)
     acs = init_learners(task, env.action_spec, cfg, [0, 1, 2])
     for ac in acs:
         ac.norm.update(_observations(task, 50))

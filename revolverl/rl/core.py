@@ -12,6 +12,10 @@ and the population trainer (:mod:`revolverl.rl.population`):
   observation statistics' update; and the rollout's sampling (:meth:`PPOCore.act`).
 
 The loss is the sum of the learners' losses, so each learner's gradient is its own.
+
+``algo.compile`` (``auto``, ``true``, ``false``) is read in one place, :func:`compiles`, which
+:class:`PPOCore` calls; a compiling core keeps Inductor's cache in a per-user folder
+(:func:`inductor_cache_dir`) unless the user set ``TORCHINDUCTOR_CACHE_DIR``.
 """
 
 from __future__ import annotations
@@ -27,6 +31,61 @@ from revolverl.rl.networks import BatchedActorCritic
 from revolverl.rl.norm import OneHot
 
 _EPS = torch.finfo(torch.float).resolution  # ClipPPOLoss's advantage standardisation epsilon
+
+# algo.compile=auto compiles a training from this many frames per learner (continuous actions, CPU).
+# Measured on Hopper's shapes (bench/README.md, "algo.compile=auto"): a rollout and update of 2,048
+# frames per learner takes 1.5 s (K = 1) to 2.1 s (K = 8) less compiled, and the first one costs 7-9 s
+# more from a warm Inductor cache, 67-70 s more cold (the same load). So the compiled step repays its
+# cost from 12k frames per learner with the cache warm (7k at K = 8), from 96k (65k) cold; 32,768
+# frames repay a warm cache 2.7 times over, and the cache (inductor_cache_dir) makes cold the exception.
+AUTO_COMPILE_FRAMES = 32_768
+
+
+def compiles(cfg: Any, discrete: bool) -> bool:
+    """Whether a training compiles its PPO step: ``cfg.compile``, with ``"auto"`` resolved.
+
+    ``True`` and ``False`` are kept. ``"auto"`` compiles continuous-action trainings on CPU of at
+    least :data:`AUTO_COMPILE_FRAMES` (32,768) frames per learner, where the compiled step repays
+    its compilation (from about 12k frames per learner with Inductor's cache warm, 96k cold, on
+    Hopper's shapes); short trainings (the tests'), the discrete toy tasks (Taxi, the main job) and
+    GPU trainings (not measured) stay eager.
+
+    Args:
+        cfg: the PPO settings (a :class:`~revolverl.rl.ppo.PPOConfig`; a config without
+            ``compile`` is eager).
+        discrete: whether the actions are discrete (``BatchedActorCritic.discrete``).
+
+    Examples:
+        >>> from revolverl.rl import PPOConfig
+        >>> compiles(PPOConfig(frames=200_000), discrete=True)  # Taxi: the main job stays eager
+        False
+        >>> compiles(PPOConfig(frames=1_000_000), discrete=False)  # a long Hopper training
+        True
+        >>> compiles(PPOConfig(frames=8192), discrete=False), compiles(PPOConfig(frames=8192, compile=True), True)
+        (False, True)
+    """
+    mode = getattr(cfg, "compile", False)
+    if mode != "auto":
+        return bool(mode)
+    return not discrete and cfg.frames >= AUTO_COMPILE_FRAMES and torch.device(cfg.device).type == "cpu"
+
+
+def inductor_cache_dir() -> str:
+    """Where compiled steps cache their code: ``TORCHINDUCTOR_CACHE_DIR`` if set, else a per-user folder.
+
+    ``$XDG_CACHE_HOME/revolverl/inductor`` (``~/.cache/revolverl/inductor`` without it), which
+    outlives a reboot, unlike Inductor's own default under the system's temp folder: a second
+    run loads its graphs in 7-15 s instead of compiling them for 20-24 s (bench/README.md).
+
+    Examples:
+        >>> import os
+        >>> inductor_cache_dir() == os.environ.get("TORCHINDUCTOR_CACHE_DIR", inductor_cache_dir())
+        True
+    """
+    if "TORCHINDUCTOR_CACHE_DIR" in os.environ:
+        return os.environ["TORCHINDUCTOR_CACHE_DIR"]
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "revolverl", "inductor")
 
 
 def advantages(
@@ -80,8 +139,12 @@ class PPOCore:
         # another. The cache is per process and shared by every core of the same shapes; a second K makes
         # the learner dimension dynamic (one more compile)
         self._grads, self._sample = None, net.sample
-        if getattr(cfg, "compile", False):
+        if compiles(cfg, net.discrete):
             import torch._inductor.config as inductor
+
+            # set before the first compilation (torch.compile is lazy), in every process that compiles:
+            # Inductor reads the variable when it first looks its cache up
+            os.environ["TORCHINDUCTOR_CACHE_DIR"] = inductor_cache_dir()
 
             # compile in this process: Inductor's pool of compile workers outlives the compilation and took
             # CPU from the physics (Hopper, K=8 on 2 cores: 118 against 92 us per frame; bench/README.md).
@@ -99,7 +162,7 @@ class PPOCore:
     def act(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The rollout's actions at raw observations ``[K, N, D]`` and their log-probabilities ``[K, N]``.
 
-        :meth:`BatchedActorCritic.sample`, compiled under ``algo.compile`` (continuous actions). The
+        :meth:`BatchedActorCritic.sample`, compiled where :func:`compiles` (continuous actions). The
         noise is drawn here from torch's generator, so both paths draw the same numbers.
         """
         if self.net.discrete:

@@ -46,11 +46,22 @@ class PPOConfig:
         threads: torch intra-op threads (1: small MLPs gain nothing from more, and several
             runs side by side would oversubscribe the cores); 0 leaves torch's default.
         device: where networks and envs live: ``cpu``, ``cuda``, ``cuda:i`` (checked against this machine).
-        compile: each minibatch step's loss, gradient and clipping as one ``torch.compile`` graph, and
-            a population's continuous sampling as another, both with Inductor's decomposed tanh (ours:
-            off). On the Hopper shapes the update takes less than half of the eager time and the
-            sampling a third (``bench/README.md``), for 20-40 s of compilation per process and shape (a
-            few seconds from the on-disk cache); not bit-identical to the eager path (~1e-7).
+        compile: ``auto``, ``true`` or ``false`` (ours: ``auto``): each minibatch step's loss, gradient
+            and clipping as one ``torch.compile`` graph, and a population's continuous sampling as
+            another, both with Inductor's decomposed tanh. On the Hopper shapes the update takes less
+            than half of the eager time and the sampling a third (``bench/README.md``), for 20-24 s of
+            compilation per process and shape (7-15 s from the on-disk cache); not bit-identical to
+            the eager path (~1e-7). ``auto`` compiles continuous-action trainings of at least 32,768
+            frames per learner, where that pays (:func:`revolverl.rl.core.compiles`); the committed
+            results pin ``false``.
+
+    Examples:
+        >>> PPOConfig(compile="false").compile, PPOConfig().compile
+        (False, 'auto')
+        >>> PPOConfig(compile="sometimes")
+        Traceback (most recent call last):
+        ...
+        ValueError: algo.compile='sometimes' is invalid: accepted: auto, true, false
     """
 
     frames: int = 1_000_000
@@ -74,10 +85,15 @@ class PPOConfig:
     eval_episodes: int = 10
     threads: int = 1
     device: str = "cpu"
-    compile: bool = False
+    compile: bool | str = "auto"
 
     def __post_init__(self):
         self.hidden = tuple(self.hidden)
+        modes = {"auto": "auto", "true": True, "false": False}
+        if isinstance(self.compile, str) and self.compile.lower() in modes:  # YAML and the CLI give true/false
+            self.compile = modes[self.compile.lower()]
+        if not isinstance(self.compile, bool) and self.compile != "auto":
+            raise ValueError(f"algo.compile={self.compile!r} is invalid: accepted: auto, true, false")
         checks = {
             "frames": self.frames > 0,
             "frames_per_batch": self.frames_per_batch > 0,
