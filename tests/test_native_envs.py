@@ -253,14 +253,14 @@ def test_partial_reset_resets_only_masked_envs():
     for _ in range(5):
         td["action"] = torch.ones(E, dtype=torch.int64)
         _, td = env.step_and_maybe_reset(td)
-    before, elapsed = env.sim.state, env._elapsed.clone()
+    before, elapsed = env.sim.state, env.elapsed.clone()
     mask = torch.tensor([True, False, False, True, False, False])
     td["_reset"] = mask.unsqueeze(-1)
     out = env.reset(td)
     after = env.sim.state
     assert torch.equal(after[~mask], before[~mask]) and (after[mask] != before[mask]).all()
     assert (after[mask].abs() <= 0.05).all()
-    assert torch.equal(env._elapsed, torch.where(mask, 0, elapsed)) and (elapsed == 5).all()
+    assert torch.equal(env.elapsed, torch.where(mask, 0, elapsed)) and (elapsed == 5).all()
     assert torch.equal(out["observation"], after.float())
     assert not out["done"].any()
     # the episode clock: the untouched envs hit the 500-step limit 5 steps before the reset ones

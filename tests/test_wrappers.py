@@ -128,3 +128,44 @@ def test_sb3_dqn_comparison_records_resumes_and_runs_on_one_thread(tmp_path):
     more = sb3_compare({**config, "seeds": 3, "workers": 2}, tmp_path, progress=False)
     assert (tmp_path / "runs.jsonl").read_text().startswith(before[0]) and len(more) == 6
     assert sorted(r.F_post for r in more if r.seed in seeds) == sorted(r.F_post for r in runs)
+
+
+@pytest.mark.parametrize(
+    "name, expr",
+    [("taxi", "if_float(passenger_in_taxi, sub(taxi_row, prev_taxi_row), mul(destination, -0.5))"),
+     ("hopper", "add(x_velocity, mul(-1.0, ctrl_cost))"), ("cartpole", "if_float(action_left, pole_angle, 0.25)")],
+)  # fmt: skip
+def test_wrapper_values_equal_the_task_envs(name, expr):
+    """The wrapper's lean step gives the reward, the env's own reward and M of the batched task env's
+    TorchRL step (TensorDict, EvolvedReward's rewards()) on the same gymnasium env, seed and actions."""
+    import torch
+    from tensordict import TensorDict
+
+    from revolverl.envs import TaskEnv
+    from revolverl.envs.transforms import RewardSpec, rewards
+
+    # the reference steps a gymnasium env too (GymSim), not the native or batched MuJoCo simulator
+    task = tasks.get(name, batched_physics=False) if name == "hopper" else tasks.get(name, native=False)
+    program = RewardProgram.from_string(expr, task.features)
+    wrapped = EvolvedRewardWrapper(task.make_gym_env(), program, task)
+    ref = TaskEnv(task, 1, seed=5, features=program.used_features)  # GymSim: sub-env 0 seeded with 5
+    wrapped.reset(seed=5)
+    ref.reset()
+    rng, ends = np.random.default_rng(0), 0
+    for _ in range(300):
+        action = wrapped.action_space.sample() if name == "hopper" else int(rng.integers(wrapped.action_space.n))
+        _, r, term, trunc, info = wrapped.step(action)
+        act = torch.as_tensor(action, dtype=ref.action_spec.dtype).reshape(ref.action_spec.shape)
+        out = ref._step(TensorDict({"action": act}, batch_size=[1]))
+        feats = {n: out.get(("features", n)).reshape(1, 1) for n in program.used_features}
+        want = rewards([RewardSpec("program", program)], out.get("reward").reshape(1, 1), None, feats)
+        # the wrapper passes gymnasium's own reward on (float64); the task env keeps it as float32
+        assert r == float(want) and np.float32(info["original_reward"]) == float(out.get("reward"))
+        assert (term, trunc) == (bool(out.get("terminated")), bool(out.get("truncated")))
+        if term or trunc:
+            assert info["episode_fitness"] == float(out.get("episode_fitness"))
+            ends += 1
+            seed = int(rng.integers(1000))
+            wrapped.reset(seed=seed)
+            ref.reset(seed=seed)  # gymnasium's reset options reach the reference's env alike
+    assert ends > 0

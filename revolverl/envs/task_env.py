@@ -14,6 +14,8 @@ step (TorchRL copies and merges it).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
@@ -25,6 +27,36 @@ from revolverl.envs.simulators.base import Simulator
 from revolverl.tasks.base import Task, aggregate
 
 STATS = ("episode_fitness", "episode_original_return", "episode_penalty")
+
+
+class Transition(NamedTuple):
+    """One step (or reset) of every sub-env of a :class:`TaskEnv`, as plain ``[E]`` tensors, no TensorDict.
+
+    Attributes:
+        reward: the env's own reward (float32; zeros at a reset).
+        terminated: episodes that ended in a terminal state.
+        truncated: episodes cut by the time limit or the simulator.
+        penalty: the penalty terms inside ``reward`` (float32), what ``no_penalty`` adds back.
+        features: the reward features the env computes (float32 or bool).
+        stats: the episode statistics after the step (float64; ``episode_fitness`` is M so far).
+    """
+
+    reward: torch.Tensor
+    terminated: torch.Tensor
+    truncated: torch.Tensor
+    penalty: torch.Tensor
+    features: dict[str, torch.Tensor]
+    stats: dict[str, torch.Tensor]
+
+
+class _Episodes:
+    """The running episodes' state, a plain object: an env is an ``nn.Module``, whose ``__setattr__``
+    (with TorchRL's over it) cost ~5% of a native Taxi step when the step set attributes on the env."""
+
+    __slots__ = ("elapsed", "info", "stats")
+
+    def __init__(self, elapsed: torch.Tensor, stats: dict[str, torch.Tensor]):
+        self.elapsed, self.stats, self.info = elapsed, stats, {}
 
 
 class TaskEnv(EnvBase):
@@ -69,11 +101,12 @@ class TaskEnv(EnvBase):
             raise ValueError(f"simulator on {self.sim.device}, env on {self.device}: they must be the same device")
         self.limit = task.max_episode_steps
         zero = torch.zeros(num_envs, dtype=torch.float64, device=self.device)
-        self._elapsed = torch.zeros(num_envs, dtype=torch.int64, device=self.device)
         self._has_penalty = task.has_penalty
-        self._stats = {k: zero.clone() for k in (STATS if self._has_penalty else STATS[:2])}
-        self._info: dict[str, torch.Tensor] = {}
+        stats = {k: zero.clone() for k in (STATS if self._has_penalty else STATS[:2])}
+        self._ep = _Episodes(torch.zeros(num_envs, dtype=torch.int64, device=self.device), stats)
         self._make_specs()
+        m = task.metric
+        self._metric = (m.mode, m.scale)
         # a CPU env checks for finished episodes for free; elsewhere reset with a mask every step (no sync)
         self._sync_free = self.device.type == "cpu"
 
@@ -87,7 +120,7 @@ class TaskEnv(EnvBase):
         feats = {
             n: Categorical(2, shape=e, dtype=torch.bool) if schema[n] is bool else Unbounded(e) for n in self.plan.names
         }
-        stats = {k: Unbounded((*e, 1), dtype=torch.float64) for k in self._stats}
+        stats = {k: Unbounded((*e, 1), dtype=torch.float64) for k in self._ep.stats}
         if self._has_penalty:
             stats["reward_penalty"] = Unbounded((*e, 1), dtype=torch.float32)
         self.observation_spec = Composite(observation=obs, features=Composite(feats, shape=e), **stats, shape=e)
@@ -101,21 +134,94 @@ class TaskEnv(EnvBase):
             shape = (*e, low.shape[0])
             self.action_spec = Bounded(low.expand(shape), high.expand(shape), shape=shape, dtype=torch.float32)
 
+    @property
+    def elapsed(self) -> torch.Tensor:
+        """The steps of each sub-env's running episode, int64 ``[E]`` (the time limit's count)."""
+        return self._ep.elapsed
+
     def _set_seed(self, seed: int | None) -> None:
         self.sim.set_seed(0 if seed is None else int(seed))
 
-    def _output(self, prev, action: torch.Tensor, penalty: torch.Tensor, flags: dict[str, torch.Tensor]) -> TensorDict:
+    def start(self, mask: torch.Tensor | None = None, **options) -> Transition:
+        """New episodes where ``mask`` (bool ``[E]``) is set, everywhere when None, without TensorDicts.
+
+        What ``reset`` does, as plain tensors: the features of the first states (s = s', action 0),
+        the statistics set to 0. ``options`` go to the simulator (gymnasium's reset options).
+
+        Examples:
+            >>> from revolverl import tasks
+            >>> env = TaskEnv(tasks.get("taxi"), num_envs=2, features=["taxi_row"])
+            >>> first = env.start()
+            >>> first.features["taxi_row"].shape, first.stats["episode_fitness"].tolist()
+            (torch.Size([2]), [0.0, 0.0])
+        """
+        ep = self._ep
+        ep.info = self.sim.reset(mask, **options)
+        if mask is None:
+            ep.elapsed = torch.zeros_like(ep.elapsed)
+            ep.stats = {k: torch.zeros_like(v) for k, v in ep.stats.items()}
+        else:
+            ep.elapsed = ep.elapsed.masked_fill(mask, 0)
+            ep.stats = {k: v.masked_fill(mask, 0.0) for k, v in ep.stats.items()}
+        n, dev = self.num_envs, self.device
+        zero, no = torch.zeros(n, device=dev), torch.zeros(n, dtype=torch.bool, device=dev)
+        act = torch.zeros(self.action_spec.shape, dtype=self.action_spec.dtype, device=dev)  # features read action 0
+        return Transition(zero, no, no, zero, self._features(None, act), {**ep.stats})
+
+    def advance(self, action: torch.Tensor) -> Transition:
+        """One step of every sub-env, without TensorDicts: what ``step`` computes, as plain tensors.
+
+        The time limit, the simulator's step, the reward features and the episode statistics;
+        finished sub-envs are not reset (:meth:`start` them).
+
+        Examples:
+            >>> from revolverl import tasks
+            >>> env = TaskEnv(tasks.get("taxi"), num_envs=2, features=["action_pickup"])
+            >>> _ = env.start()
+            >>> t = env.advance(torch.tensor([4, 0]))  # pickup where there is no passenger: -10
+            >>> t.reward.tolist(), t.features["action_pickup"].tolist()
+            ([-10.0, -1.0], [True, False])
+        """
+        ep = self._ep
+        prev = self.sim.decoded() if self.plan.needs_prev else None
+        ep.elapsed = elapsed = ep.elapsed + 1
+        step = self.sim.step(action, elapsed)
+        ep.info = step.info
+        # gymnasium's TimeLimit: truncated once the limit is reached, terminated or not
+        truncated = elapsed >= self.limit
+        if step.truncated is not None:
+            truncated = truncated | step.truncated
+        mode, scale = self._metric
+        value = step.metric_term.to(torch.float64)  # a no-op for every simulator here (float64 already)
+        if scale != 1.0:
+            value = value * scale
+        st = ep.stats
+        st["episode_fitness"] = aggregate(mode, st["episode_fitness"], value, elapsed)
+        reward = step.reward  # float32 [E] on the env's device, as every simulator gives it
+        st["episode_original_return"] = st["episode_original_return"] + reward
+        if self._has_penalty:
+            st["episode_penalty"] = st["episode_penalty"] + step.penalty
+        feats = self._features(prev, action)
+        return Transition(reward, step.terminated, truncated, step.penalty, feats, {**st})
+
+    def _features(self, prev, action: torch.Tensor) -> dict[str, torch.Tensor]:
         cur = self.sim.decoded() if self.plan.needs_obs or (prev is None and self.plan.needs_prev) else None
-        feats = self.plan(cur, cur if prev is None else prev, action, self._info)  # at a reset, s = s'
+        return self.plan(cur, cur if prev is None else prev, action, self._ep.info)  # at a reset, s = s'
+
+    def _output(self, t: Transition, done: torch.Tensor, reward: bool) -> TensorDict:
         e, dev = self.batch_size, self.device
         out = {
             "observation": self.sim.observation(),
-            "features": TensorDict._new_unsafe(feats, batch_size=e, device=dev),
-            **{k: v.unsqueeze(-1) for k, v in self._stats.items()},
-            **{k: v.to(dev).unsqueeze(-1) for k, v in flags.items()},
+            "features": TensorDict._new_unsafe(t.features, batch_size=e, device=dev),
+            **{k: v.unsqueeze(-1) for k, v in t.stats.items()},
+            "done": done.unsqueeze(-1),
+            "terminated": t.terminated.unsqueeze(-1),
+            "truncated": t.truncated.unsqueeze(-1),
         }
         if self._has_penalty:
-            out["reward_penalty"] = penalty.to(dev, torch.float32).unsqueeze(-1)
+            out["reward_penalty"] = t.penalty.unsqueeze(-1)
+        if reward:
+            out["reward"] = t.reward.unsqueeze(-1)
         # every entry is made here, [E, ...] on the env's device (the simulator's, checked at init): skip
         # TensorDict's per-entry validation (~30 us a step each), as TorchRL's own GymLikeEnv does
         return TensorDict._new_unsafe(out, batch_size=e, device=dev)
@@ -124,44 +230,12 @@ class TaskEnv(EnvBase):
         mask = None
         if tensordict is not None and "_reset" in tensordict:
             mask = tensordict.get("_reset").reshape(self.num_envs).to(self.device)
-        self._info = self.sim.reset(mask, **kwargs)  # kwargs: gymnasium's reset options (the wrapper's)
-        if mask is None:
-            self._elapsed = torch.zeros_like(self._elapsed)
-            self._stats = {k: torch.zeros_like(v) for k, v in self._stats.items()}
-        else:
-            self._elapsed = self._elapsed.masked_fill(mask, 0)
-            self._stats = {k: v.masked_fill(mask, 0.0) for k, v in self._stats.items()}
-        n, dev = self.num_envs, self.device
-        no = torch.zeros(n, dtype=torch.bool, device=dev)
-        # the features of a reset read action 0
-        act = torch.zeros(self.action_spec.shape, dtype=self.action_spec.dtype, device=dev)
-        flags = {"done": no, "terminated": no, "truncated": no}
-        return self._output(None, act, torch.zeros(n, device=dev), flags)
+        t = self.start(mask, **kwargs)  # kwargs: gymnasium's reset options (the wrapper's)
+        return self._output(t, t.terminated, reward=False)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        action = tensordict.get("action")
-        prev = self.sim.decoded() if self.plan.needs_prev else None
-        self._elapsed = self._elapsed + 1
-        step = self.sim.step(action, self._elapsed)
-        self._info = step.info
-        # gymnasium's TimeLimit: truncated once the limit is reached, terminated or not
-        truncated = self._elapsed >= self.limit
-        if step.truncated is not None:
-            truncated = truncated | step.truncated
-        m = self.task.metric
-        value = step.metric_term.to(torch.float64)
-        if m.scale != 1.0:
-            value = value * m.scale
-        st = self._stats
-        st["episode_fitness"] = aggregate(m.mode, st["episode_fitness"], value, self._elapsed)
-        reward = step.reward.to(self.device, torch.float32)
-        st["episode_original_return"] = st["episode_original_return"] + reward.to(torch.float64)
-        if self._has_penalty:
-            st["episode_penalty"] = st["episode_penalty"] + step.penalty.to(self.device, torch.float64)
-        flags = {"done": step.terminated | truncated, "terminated": step.terminated, "truncated": truncated}
-        out = self._output(prev, action.to(self.device), step.penalty, flags)
-        out.set("reward", reward.unsqueeze(-1))
-        return out
+        t = self.advance(tensordict.get("action").to(self.device))
+        return self._output(t, t.terminated | t.truncated, reward=True)
 
     def step_and_reset(self, action: torch.Tensor) -> tuple[TensorDict, torch.Tensor]:
         """The lean step (the population's): :meth:`_step` of all sub-envs, then :meth:`_reset` of the

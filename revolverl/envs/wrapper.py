@@ -2,7 +2,9 @@
 
 The wrapped env is stepped through the task env (:class:`~revolverl.envs.task_env.TaskEnv` over
 :class:`~revolverl.envs.simulators.GymSim` of that one env), so the features, the end-goal
-metric and the reward are computed by the same code as in training.
+metric and the reward are computed by the same code as in training. It takes the task env's lean
+path (:meth:`TaskEnv.start`, :meth:`TaskEnv.advance`: plain tensors, no TensorDict) and calls the
+program on the one step's features.
 """
 
 from __future__ import annotations
@@ -11,12 +13,11 @@ from typing import Any
 
 import gymnasium as gym
 import torch
-from tensordict import TensorDict
 
 from revolverl import tasks
 from revolverl.envs.simulators.gym import GymSim
 from revolverl.envs.task_env import TaskEnv
-from revolverl.envs.transforms import RewardSpec, check_reward, rewards
+from revolverl.envs.transforms import RewardSpec, check_reward
 from revolverl.gp.program import RewardProgram
 from revolverl.tasks.base import Task
 
@@ -51,23 +52,23 @@ class EvolvedRewardWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.program = program
         self.spec_ = RewardSpec("program", program)
         check_reward(self.spec_, self.task)
-        sim = GymSim(self.task, 1, 0, torch.device("cpu"), envs=[env])
-        self.task_env = TaskEnv(self.task, 1, features=program.used_features, sim=sim)
+        self._sim = GymSim(self.task, 1, 0, torch.device("cpu"), envs=[env])
+        self.task_env = TaskEnv(self.task, 1, features=program.used_features, sim=self._sim)
+        self._action_shape = self.task_env.action_spec.shape
+        self._dtype = self.task_env.action_spec.dtype
 
     def reset(self, **kwargs: Any):
-        self.task_env._reset(None, **kwargs)
-        obs, _, _, _, info = self.task_env.sim.last[0]
+        self.task_env.start(**kwargs)
+        obs, _, _, _, info = self._sim.last[0]
         return obs, info
 
     def step(self, action):
-        te = self.task_env
-        act = torch.as_tensor(action).reshape(te.action_spec.shape)
-        out = te._step(TensorDict({"action": act}, batch_size=[1]))
-        obs, reward, terminated, truncated, info = te.sim.last[0]
-        feats = {n: out.get(("features", n)).reshape(1, 1) for n in self.program.used_features}
-        new = rewards([self.spec_], out.get("reward").reshape(1, 1), None, feats)  # a program: no penalty read
+        t = self.task_env.advance(torch.as_tensor(action, dtype=self._dtype).reshape(self._action_shape))
+        obs, reward, terminated, truncated, info = self._sim.last[0]
+        used = self.program.used_features  # a program without features needs the batch shape
+        new = self.program(t.features) if used else self.program({}, batch_shape=(1,))
         info = dict(info)
         info["original_reward"] = float(reward)
         if terminated or truncated:
-            info["episode_fitness"] = float(out.get("episode_fitness"))
+            info["episode_fitness"] = float(t.stats["episode_fitness"])
         return obs, float(new), terminated, truncated, info
