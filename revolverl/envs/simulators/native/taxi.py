@@ -61,20 +61,22 @@ class TaxiSim(NativeSim):
         table = np.stack([row, col, passenger, dest, passenger == 4]).astype(np.float32)
         self.decode_table = torch.as_tensor(table, device=self.device)
         self.s = torch.zeros(num_envs, dtype=torch.int64, device=self.device)
+        self._n_actions = torch.tensor(N_ACTIONS, dtype=torch.int64, device=self.device)
 
     def draw(self, mask: torch.Tensor | None) -> None:
         if self.initial_support is not None:
             k = torch.randint(len(self.initial_support), (self.num_envs,), generator=self.generator, device=self.device)
-            new = self.initial_support[k]
+            new = self.initial_support.index_select(0, k)
         else:  # gymnasium's categorical_sample: the first state whose cumulative probability exceeds u
             u = self._uniform(self.num_envs)
             new = torch.searchsorted(self.initial_cdf, u, right=True).clamp_(max=N_STATES - 1)
         self.s = self._where(mask, new, self.s)
 
     def transition(self, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        idx = self.s * N_ACTIONS + action
-        self.s = self.next_table[idx]
-        return self.reward_table[idx], self.terminated_table[idx]
+        # index_select, not indexing: the same gather without the Python indexing path (~8% of the env's step)
+        idx = torch.addcmul(action, self.s, self._n_actions)  # s * 6 + a
+        self.s = self.next_table.index_select(0, idx)
+        return self.reward_table.index_select(0, idx), self.terminated_table.index_select(0, idx)
 
     def observation(self) -> torch.Tensor:
         return self.s.unsqueeze(1)  # the state index; networks read it as its one-hot
@@ -87,4 +89,4 @@ class TaxiSim(NativeSim):
     def metric_term(self, reward: torch.Tensor, terminated: torch.Tensor, elapsed: torch.Tensor) -> torch.Tensor:
         # Taxi terminates only on a delivery: M is the steps left then
         left = (self.task.max_episode_steps - elapsed).to(torch.float64)
-        return torch.where(terminated, left, torch.zeros_like(left))
+        return torch.where(terminated, left, 0.0)
