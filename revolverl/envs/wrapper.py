@@ -55,6 +55,7 @@ class EvolvedRewardWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self._sim = GymSim(self.task, 1, 0, torch.device("cpu"), envs=[env])
         self.task_env = TaskEnv(self.task, 1, features=program.used_features, sim=self._sim)
         self._action_shape = self.task_env.action_spec.shape
+        self._used = program.used_features  # a property that walks the tree: once
         self._dtype = self.task_env.action_spec.dtype
 
     def reset(self, **kwargs: Any):
@@ -65,8 +66,8 @@ class EvolvedRewardWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def step(self, action):
         t = self.task_env.advance(torch.as_tensor(action, dtype=self._dtype).reshape(self._action_shape))
         obs, reward, terminated, truncated, info = self._sim.last[0]
-        used = self.program.used_features  # a program without features needs the batch shape
-        new = self.program(t.features) if used else self.program({}, batch_shape=(1,))
+        # a program without features needs the batch shape
+        new = self.program(t.features) if self._used else self.program({}, batch_shape=(1,))
         info = dict(info)
         info["original_reward"] = float(reward)
         if terminated or truncated:
