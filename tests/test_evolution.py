@@ -521,3 +521,26 @@ def test_evaluator_batch_auto_forms_population_jobs_for_ppo_and_single_runs_for_
     said = [w for w in caught if "evaluator.batch=auto: algo=dqn has no population jobs" in str(w.message)]
     assert len(said) == 1 and learners == []  # said once; no population job
     assert all(r.error is None and len(r.seeds) == 2 for r in read_journal(tmp_path / "dqn" / "evaluations.jsonl"))
+
+
+def test_a_long_run_says_its_plan_and_estimate_and_shows_frames_within_the_first_generation(tmp_path):
+    """The recipe prints the plan (frames in all), the estimate (the task's measured rate) and how to resume before
+    training; the frames bar moves during generation 0, reported by the workers."""
+    args = ["env=taxi", "experiment=quick", "gp.pop=4", "gp.generations=1", "algo.frames=8192", "select.top_k=0",
+            "evaluator=processes", "evaluator.workers=2", "logger.mode=disabled",
+            f"hydra.run.dir={tmp_path}"]  # fmt: skip
+    proc = subprocess.run([sys.executable, "recipes/evolve.py", *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=600)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    out = proc.stdout.splitlines()
+    assert out[0].startswith("plan: taxi, 4 programs x 1 seed x 8,192 frames a generation")
+    assert "at most 65,536 frames" in out[0]
+    assert out[1].startswith("estimate: about ") and "taxi's measured 38,000 frames/s per worker" in out[1]
+    assert out[2].startswith("stop: ") and "resume=" in out[2]
+    # the frames bar: the workers' reports, before generation 0 is done (the generation bar still at 0/2)
+    bars = proc.stderr.replace("\r", "\n").splitlines()
+    first_frames = next(i for i, b in enumerate(bars) if re.match(r"frames taxi: [1-9][\d.]*k?frame", b))
+    first_gen = next(i for i, b in enumerate(bars) if b.startswith("evolve taxi:") and "1/2" in b)
+    assert first_frames < first_gen
+    reported = sum(json.loads(p.read_text())["frames"] for p in (tmp_path / "progress").glob("*.json"))
+    assert reported == sum(r.frames for r in read_journal(tmp_path / "evaluations.jsonl"))  # every frame trained

@@ -40,6 +40,9 @@ class EnvConfig:
         name: the task's registry name (:func:`revolverl.tasks.names`), or the name of the task ``task`` defines.
         options: the task factory's options (e.g. ``native``, ``batched_physics``).
         quick_frames: ``algo.frames`` under ``experiment=quick`` (ours).
+        rates: the task's measured training rate in frames per second per worker, ``population`` (population
+            jobs) and ``single`` (single runs), on the 2-core dev machine: an evolve's time estimate
+            (:mod:`revolverl.api.plan`); empty: no estimate.
         task: a task defined in config alone (:class:`~revolverl.tasks.TaskSpec`: any gymnasium env,
             its features and its end goal); null: the registered task ``name``.
     """
@@ -47,6 +50,7 @@ class EnvConfig:
     name: str = "taxi"
     options: dict[str, Any] = field(default_factory=dict)
     quick_frames: int = 100_000
+    rates: dict[str, float] = field(default_factory=dict)
     task: TaskSpec | None = None
 
 

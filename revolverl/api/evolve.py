@@ -13,6 +13,7 @@ from tqdm import tqdm
 from revolverl.analysis.selection import Validation, advantage_text
 from revolverl.analysis.stats import mean_ci
 from revolverl.api.config import EvolveConfig, load
+from revolverl.api.plan import plan_lines
 from revolverl.api.runs import make_backend, make_task, run_dir, save_config, tracker
 from revolverl.api.validation import validate
 from revolverl.evaluation import EvalResult, EvalSpec, Evaluator, search_seeds
@@ -20,8 +21,10 @@ from revolverl.gp.evolution import Evolution, GenerationStats
 from revolverl.gp.program import RewardProgram
 from revolverl.rl import PPOConfig, algo_dict
 from revolverl.runtime import RunLock, atomic_write_text, write_csv, write_json
+from revolverl.runtime.progress import Watcher
 
 CHECKPOINTS = ("checkpoint.json", "checkpoint.prev.json")
+PROGRESS = "progress"  # the folder the workers report their frames to (revolverl.runtime.progress)
 
 
 @dataclass
@@ -209,7 +212,7 @@ def evolve(
     out = run_dir(out, cfg.resume, CHECKPOINTS, "run directory")
     spec = EvalSpec(task=task.name, task_options=dict(cfg.env.options), task_object=task, algo=algo_dict(algo),
                     seeds=search_seeds(cfg.seed, cfg.fitness.seeds), mode=cfg.fitness.mode,
-                    worst=cfg.fitness.worst, fidelity=cfg.gp.fidelity)  # fmt: skip
+                    worst=cfg.fitness.worst, fidelity=cfg.gp.fidelity, progress=str(out / PROGRESS))  # fmt: skip
     with RunLock(out):
         return _search(cfg, task, spec, out, progress, learners)
 
@@ -226,22 +229,28 @@ def _search(cfg: EvolveConfig, task: Any, spec: EvalSpec, out: Path, progress: b
         return results
 
     evo = Evolution(task.features, cfg.gp.evolution(), score, seed=cfg.seed)
+    frames = None
     try:
         if cfg.resume:
             evo.load(out / CHECKPOINTS[0], meta)
         else:  # a resumed run keeps the config it started with
             save_config(out, cfg)
+        if progress:  # what the run will cost, then the frames the workers report as they train
+            print("\n".join(plan_lines(cfg, task.name, learners, evo.gen)), flush=True)
+        frames = Watcher(out / PROGRESS, desc=f"frames {task.name}", disable=not progress)
         track = tracker(cfg.logger, out, cfg, f"evolve-{task.name}-seed{cfg.seed}")
 
         def log(stats: GenerationStats) -> None:
             track.log({f"gen/{k}": v for k, v in asdict(stats).items()}, step=stats.gen)
 
+        # generation 0 counts too: it trains the whole initial population, the longest of all
+        bar = tqdm(total=cfg.gp.generations + 1, initial=evo.gen + 1, desc=f"evolve {task.name}", unit="gen",
+                   disable=not progress, position=0)  # fmt: skip
         if not cfg.resume:
             evo.initialise()
             evo.save(out / CHECKPOINTS[0], meta)
             log(evo.logbook[-1])
-        bar = tqdm(total=cfg.gp.generations, initial=evo.gen, desc=f"evolve {task.name}", unit="gen",
-                   disable=not progress)  # fmt: skip
+            bar.update(1)
         while not evo.done:
             stats = evo.step()
             evo.save(out / CHECKPOINTS[0], meta)
@@ -255,8 +264,8 @@ def _search(cfg: EvolveConfig, task: Any, spec: EvalSpec, out: Path, progress: b
             candidates = [(RewardProgram(ind, evo.features), float(ind.fitness.values[0]))
                           for ind in evo.hof[: cfg.select.top_k]]  # fmt: skip
             if progress:
-                print(f"validating {len(candidates)} programs and the original reward on {cfg.select.seeds} "
-                      "validation seeds", flush=True)  # fmt: skip
+                tqdm.write(f"validating {len(candidates)} programs and the original reward on {cfg.select.seeds} "
+                           "validation seeds")  # fmt: skip
             validation = validate(cfg, spec, candidates, out, backend, learners)
         elif cfg.compare_original:  # the original reward on the search's seeds, in parallel, journaled
             best = evo.best()[0]
@@ -267,6 +276,8 @@ def _search(cfg: EvolveConfig, task: Any, spec: EvalSpec, out: Path, progress: b
             write_json(out / "original_reward.json", reference)
     finally:
         backend.close()
+        if frames is not None:
+            frames.close()
     results = evaluator.programs()
     write_outputs(out, evo, task.name, results, reference, validation)
     best, fitness = chosen(evo, validation)

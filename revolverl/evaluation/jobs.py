@@ -18,6 +18,7 @@ from typing import Any
 from revolverl.evaluation.records import EvalResult, RunRecord
 from revolverl.evaluation.spec import EvalSpec
 from revolverl.gp.program import RewardProgram
+from revolverl.runtime import progress as _progress
 
 
 def _add_seed(out: EvalResult, res: RunRecord, detail: bool) -> float:
@@ -50,6 +51,7 @@ def evaluate_expression(
     from revolverl.rl import algo_config
 
     t0 = time.perf_counter()
+    _progress.activate(spec.progress)
     task = spec.make_task()
     program = RewardProgram.from_string(expression, task.features)
     out = EvalResult(key=program.key, expression=expression, fitness=spec.worst, fidelity=fraction)
@@ -62,15 +64,18 @@ def evaluate_expression(
         for i, seed in enumerate(spec.seeds):
             if partial:
                 until = math.ceil(fraction * cfg.frames)
-                res, ck = run_seed_until(task, program, cfg, seed, until, spec.mode, resume[i] if resume else None)
+                ck = resume[i] if resume else None
+                start = ck["result"]["frames"] if ck else 0
+                res, ck = run_seed_until(task, program, cfg, seed, until, spec.mode, ck, _progress.callback(start))
                 out.checkpoints.append(ck)
             else:
-                res, _ = run_seed(task, program, cfg, seed, mode=spec.mode)
+                res, _ = run_seed(task, program, cfg, seed, mode=spec.mode, progress=_progress.callback())
             values.append(_add_seed(out, res, spec.detail))
         out.fitness = _mean_fitness(values)
     except Exception as err:  # a failed training scores `worst`; the run goes on
         out.error = f"{type(err).__name__}: {err}\n{traceback.format_exc(limit=3)}"
         out.fitness, out.checkpoints = spec.worst, None
+    _progress.finish()
     out.wall_time = time.perf_counter() - t0
     return out
 
@@ -96,6 +101,7 @@ def evaluate_batch(
     from revolverl.rl import algo_config, train_population, train_population_until
 
     t0 = time.perf_counter()
+    _progress.activate(spec.progress)  # the population trainer reports its frames (all learners)
     task = spec.make_task()
     programs = [RewardProgram.from_string(e, task.features) for e in expressions]
     outs = [EvalResult(key=p.key, expression=e, fitness=spec.worst, fidelity=fraction)
@@ -127,6 +133,7 @@ def evaluate_batch(
         for out in outs:
             out.error = f"{type(err).__name__}: {err}\n{traceback.format_exc(limit=3)}"
             out.fitness, out.checkpoints = spec.worst, None
+    _progress.finish()
     wall = (time.perf_counter() - t0) / len(outs)
     for out in outs:
         out.wall_time = wall
@@ -145,12 +152,13 @@ def evaluate_run(spec: EvalSpec, reward: str, seed: int) -> EvalResult:
     from revolverl.rl import algo_config
 
     t0 = time.perf_counter()
+    _progress.activate(spec.progress)
     out = EvalResult(key=reward, expression=reward, fitness=spec.worst, seed=seed)
     try:
         task = spec.make_task()
         cfg = algo_config(spec.algo)
         parsed = reward if reward in baselines.BASELINES else parse_reward(reward, task)
-        res, _ = run_seed(task, parsed, cfg, seed, spec.mode, eval_episodes=spec.eval_episodes,
+        res, _ = run_seed(task, parsed, cfg, seed, spec.mode, _progress.callback(), eval_episodes=spec.eval_episodes,
                           baselines=spec.baselines)  # fmt: skip
         res.reward = reward
         out.fitness = _mean_fitness([_add_seed(out, res, spec.detail)])
@@ -160,5 +168,6 @@ def evaluate_run(spec: EvalSpec, reward: str, seed: int) -> EvalResult:
         if not out.seeds:
             out.seeds = [RunRecord(seed=seed, reward=reward, error=out.error)]
         out.seeds[0].error = out.error
+    _progress.finish()
     out.wall_time = time.perf_counter() - t0
     return out

@@ -153,6 +153,7 @@ def run_seed_until(
     frames: int,
     mode: str = "total",
     resume: dict[str, Any] | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> tuple[RunRecord, dict[str, Any]]:
     """:func:`run_seed` for a prefix of the budget: PPO until ``frames`` of ``cfg.frames``, then evaluation.
 
@@ -168,7 +169,7 @@ def run_seed_until(
     try:
         if resume is not None:
             learner.restore(resume)
-        trained = learner.run(max(0, frames - learner.result.frames))
+        trained = learner.run(max(0, frames - learner.result.frames), progress)
         checkpoint = learner.checkpoint()
     finally:
         learner.close()

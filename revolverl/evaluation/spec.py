@@ -63,6 +63,7 @@ class EvalSpec:
         detail: keep each run's per-episode details (curves, episodes) in results and journal.
         task_object: the task itself, sent to workers, which may not make it by name (one defined in
             config or registered at run time); None: ``tasks.get(task, **task_options)``.
+        progress: a folder the jobs report their frames to (:mod:`revolverl.runtime.progress`); None: none.
     """
 
     task: str
@@ -76,10 +77,12 @@ class EvalSpec:
     baselines: dict[str, dict[str, Any]] = field(default_factory=dict)
     detail: bool = False
     task_object: Any = None
+    progress: str | None = None
 
     def settings(self) -> dict[str, Any]:
         """What decides a result, as plain JSON data: every field but the learner's :data:`RUN_ONLY` keys,
-        ``detail`` and ``task_object`` (the journal's resume check, :class:`~revolverl.evaluation.Evaluator`).
+        ``detail``, ``progress`` and ``task_object`` (the journal's resume check,
+        :class:`~revolverl.evaluation.Evaluator`).
 
         Examples:
             >>> spec = EvalSpec("mock", {}, {"name": "ppo", "frames": 512, "threads": 2}, seeds=[0])

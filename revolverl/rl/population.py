@@ -35,6 +35,7 @@ from revolverl.rl.core import PPOCore
 from revolverl.rl.networks import ActorCritic, BatchedActorCritic, make_actor_critic
 from revolverl.rl.ppo import PPOConfig
 from revolverl.rl.record import TrainResult, episode_returns, record_population
+from revolverl.runtime import progress
 from revolverl.tasks.base import Task
 
 __all__ = ["init_learners", "train_population", "train_population_until"]
@@ -169,6 +170,7 @@ def _train(
         record_population(results, done, batch["fitness"], batch["original_return"], ret)
         core.learn(it / iterations, batch["obs"], batch["action"], batch["log_prob"], batch["next_obs"], reward, done,
                    batch["terminated"])  # fmt: skip
+        progress.report(k * cfg.frames_per_batch)  # a run waiting on this job sees its frames (runtime.progress)
     env.close()
     wall = (time.perf_counter() - t0) / k
     checkpoints = []
