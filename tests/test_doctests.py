@@ -2,17 +2,27 @@
 
 import doctest
 import importlib
+import pkgutil
+from pathlib import Path
 
 import pytest
 
-MODULES = ["revolverl", "revolverl.api.config", "revolverl.analysis.summary", "revolverl.evaluation.evaluator",
-           "revolverl.evaluation.scoring", "revolverl.evaluation.seeds", "revolverl.runtime.config",
-           "revolverl.runtime.devices", "revolverl.runtime.files", "revolverl.runtime.lock",
-           "revolverl.runtime.registry", "revolverl.rl.core", "revolverl.rl.record", "revolverl.rl.norm",
-           "revolverl.rl.networks", "revolverl.envs.features", "revolverl.envs.task_env", "revolverl.envs.transforms",
-           "revolverl.envs.wrapper", "revolverl.tasks.base", "revolverl.tasks.custom", "revolverl.api.evolve",
-           "revolverl.api.reproduce", "revolverl.api.sb3", "revolverl.analysis.book",
-           "revolverl.analysis.plots"]  # fmt: skip
+import revolverl
+
+
+def _with_examples() -> list[str]:
+    """Every module of the package whose source has a doctest (found, not listed: a new one runs by itself)."""
+    root = Path(revolverl.__file__).parent
+    names = []
+    for info in pkgutil.walk_packages([str(root)], prefix="revolverl."):
+        path = root.joinpath(*info.name.split(".")[1:])
+        source = path / "__init__.py" if info.ispkg else path.with_suffix(".py")
+        if ">>> " in source.read_text(encoding="utf-8"):
+            names.append(info.name)
+    return ["revolverl", *names] if ">>> " in (root / "__init__.py").read_text() else names
+
+
+MODULES = _with_examples()
 
 
 @pytest.mark.parametrize("name", MODULES)

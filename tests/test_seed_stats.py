@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import doctest
 import json
 import math
 
@@ -10,8 +9,6 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from revolverl.analysis import aggregate as agg_mod
-from revolverl.analysis import stats as stats_mod
 from revolverl.analysis.aggregate import aggregate, plot_aggregate, task_scores
 from revolverl.analysis.stats import paired_permutation_test, seed_permutation_test, seeds_won
 from revolverl.analysis.summary import markdown, seed_tests, seed_verdict, summarize
@@ -223,9 +220,3 @@ def test_plot_aggregate_writes_a_png(tmp_path):
     path = plot_aggregate(out, tmp_path / "agg.png")
     h, w = imread(path).shape[:2]
     assert (w, h) == (1950, 825)
-
-
-@pytest.mark.parametrize("module", [stats_mod, agg_mod], ids=["stats", "aggregate"])
-def test_examples(module):
-    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0, result

@@ -21,12 +21,14 @@ import gzip
 import json
 import math
 import shutil
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from omegaconf import OmegaConf
 
+from revolverl.analysis.aggregate import aggregate_book
 from revolverl.analysis.book import JOURNAL, result_figures, table2_book, write_tables
 from revolverl.api.compare import compare
 from revolverl.api.evolve import CHECKPOINTS, evolve
@@ -134,7 +136,8 @@ def reproduce(plan: ResultPlan, progress: bool = True) -> list[Path]:
         progress: show progress bars.
 
     Returns:
-        ``tables.md``, ``tables.json``, ``tables.csv``, the PNGs and ``docs/results/table2.md``.
+        ``tables.md``, ``tables.json``, ``tables.csv``, the PNGs, ``docs/results/table2.md`` and, where the
+        book compares an evolved reward with the original, ``docs/results/aggregate.md`` and ``.png``.
 
     Raises:
         ValueError: a bad stage config (from :func:`revolverl.evolve` / :func:`revolverl.compare`).
@@ -183,7 +186,13 @@ def reproduce(plan: ResultPlan, progress: bool = True) -> list[Path]:
             _evolve_stage(c, plan.work / "ablation" / mode / f"seed{s}", out / "ablation" / mode / f"seed{s}", progress)
     write_tables(out)
     figures = result_figures(out, plan.bounds)
-    return [out / "tables.md", out / "tables.json", out / "tables.csv", *figures, table2_book(out.parent)]
+    book = [table2_book(out.parent)]
+    try:  # the aggregate across the book's tasks needs rliable (the dev extra)
+        if aggregate_book(out.parent) is not None:
+            book += [out.parent / "aggregate.md", out.parent / "aggregate.png"]
+    except ImportError as err:
+        warnings.warn(f"docs/results/aggregate.* not rewritten: {err} (pip install rliable)", stacklevel=2)
+    return [out / "tables.md", out / "tables.json", out / "tables.csv", *figures, *book]
 
 
 def best_seed(bests: dict[int, dict[str, Any]]) -> int:
