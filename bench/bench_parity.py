@@ -40,6 +40,7 @@ import contextlib
 import itertools
 import json
 import math
+import os
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -54,6 +55,9 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "sb3": {"learner": "sb3"},
     "ours": {},
     "ours_1env": {"algo": {"num_envs": 1}},
+    "ours_2env": {"algo": {"num_envs": 2}},
+    "ours_4env": {"algo": {"num_envs": 4}},
+    "ours_8env": {"algo": {"num_envs": 8}},
     "ours_no_norm": {"algo": {"normalize_obs": False}},
     "ours_no_anneal": {"algo": {"anneal_lr": False}},
     "ours_normal": {"dist": "normal"},
@@ -61,6 +65,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "ours_logstd0.5": {"log_std": 0.5},
     "ours_normal_1env": {"dist": "normal", "algo": {"num_envs": 1}},
     "ours_normal_no_norm_no_anneal": {"dist": "normal", "algo": {"normalize_obs": False, "anneal_lr": False}},
+    "ours_1env_no_norm": {"algo": {"num_envs": 1, "normalize_obs": False}},
     "ours_sb3like": {"dist": "normal", "algo": {"num_envs": 1, "normalize_obs": False, "anneal_lr": False}},
 }
 
@@ -206,6 +211,14 @@ def clipped_loc_greedy() -> Iterator[None]:
 # --------------------------------------------------------------------------------------------- learners
 
 
+def source() -> dict[str, str]:
+    """Where ``revolverl`` was imported from, and its commit (``PARITY_COMMIT``: a snapshot's, e.g. from
+    ``git archive``, put first on ``PYTHONPATH`` so that a tree others edit cannot change a run)."""
+    import revolverl
+
+    return {"revolverl": str(Path(revolverl.__file__).parent), "commit": os.environ.get("PARITY_COMMIT", "")}
+
+
 def train_ours(task_name: str, variant: dict[str, Any], seed: int, frames: int, episodes: int) -> Record:
     """Our PPO (``PPOConfig`` defaults with the variant's overrides and patches), scored by RevolveRL."""
     from revolverl import tasks
@@ -214,7 +227,8 @@ def train_ours(task_name: str, variant: dict[str, Any], seed: int, frames: int, 
     from revolverl.rl import PPOConfig, evaluate
 
     task = tasks.get(task_name)
-    cfg = PPOConfig(frames=frames, eval_episodes=episodes, **variant.get("algo", {}))
+    # eager, as every committed result (algo.compile changes the floats by ~1e-7, so a seed's whole run)
+    cfg = PPOConfig(frames=frames, eval_episodes=episodes, **{"compile": False, **variant.get("algo", {})})
     normal = variant.get("dist", "tanh") == "normal"
     with contextlib.ExitStack() as stack:
         if normal:
@@ -237,7 +251,7 @@ def train_ours(task_name: str, variant: dict[str, Any], seed: int, frames: int, 
         F_post_clip=None if clip is None else float(np.mean(clip)), final_std=std, wall_time=wall,
         settings={**{k: v for k, v in vars(cfg).items() if k != "hidden"}, "hidden": list(cfg.hidden),
                   "dist": "normal (experiment)" if normal else "tanh_normal",
-                  "log_std_init": float(variant.get("log_std", 0.0))},
+                  "log_std_init": float(variant.get("log_std", 0.0)), **source()},
         post_fitness=[float(x) for x in record.episodes["fitness"]],
         post_fitness_sampled=[float(x) for x in sampled["fitness"]], post_fitness_clip=clip,
         curve=[[float(row[0]), float(row[1])] for row in record.curve],
@@ -311,7 +325,7 @@ def train_sb3(task_name: str, seed: int, frames: int, episodes: int, threads: in
         settings={"learner": "stable_baselines3.PPO defaults", "n_envs": model.n_envs, "n_steps": model.n_steps,
                   "batch_size": model.batch_size, "n_epochs": model.n_epochs, "learning_rate": 3e-4,
                   "gamma": model.gamma, "gae_lambda": model.gae_lambda, "ent_coef": model.ent_coef,
-                  "vf_coef": model.vf_coef, "max_grad_norm": model.max_grad_norm, "threads": threads},
+                  "vf_coef": model.vf_coef, "max_grad_norm": model.max_grad_norm, "threads": threads, **source()},
         post_fitness=[float(x) for x in greedy], post_fitness_sampled=[float(x) for x in sampled], curve=curve,
     )  # fmt: skip
 
