@@ -8,6 +8,7 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 .venv/bin/ruff check .
 .venv/bin/ruff format --check .
+.venv/bin/lint-imports  # the layers contract (pyproject.toml [tool.importlinter]): an upward import fails
 # the documentation site: a broken link, page or reference fails the build (mkdocs.yml: strict)
 site_dir="$(mktemp -d)"
 trap 'rm -rf "$site_dir"' EXIT

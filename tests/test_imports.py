@@ -1,11 +1,20 @@
 """The package's import graph has no cycles, and no module but ``__init__.py`` sits at the package top.
 
+The layers (runtime < gp < tasks < envs < rl < baselines < evaluation < analysis < api) are
+import-linter's contract in ``pyproject.toml``, run by ``scripts/test.sh``; it cannot see a cycle
+inside one layer, which :func:`test_no_import_cycles` does. :func:`test_an_upward_import_breaks_the_layers`
+checks that the contract fails where it should.
+
 The graph is read from the source (``ast``), every ``import`` of a ``revolverl`` module an edge,
 those inside functions included (a lazy import hides a cycle, it does not remove it). ``from
 pkg import name`` is an edge to the submodule ``pkg.name`` when there is one, else to ``pkg``.
 """
 
 import ast
+import os
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 PKG = Path(__file__).resolve().parents[1] / "revolverl"
@@ -89,3 +98,18 @@ def test_the_walk_finds_a_cycle():
 
 def test_no_module_at_the_package_top_but_init():
     assert {p.name for p in PKG.glob("*.py")} <= TOP_LEVEL_ALLOWED
+
+
+def test_an_upward_import_breaks_the_layers(tmp_path):
+    """import-linter keeps the contract on the package as it is, and breaks it on a copy with one upward import."""
+    lint = Path(sys.executable).with_name("lint-imports")
+    config = PKG.parent / "pyproject.toml"
+    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+    shutil.copytree(PKG, tmp_path / "revolverl", ignore=shutil.ignore_patterns("__pycache__"))
+    ok = subprocess.run([lint, "--config", config, "--no-cache"], capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert ok.returncode == 0 and "1 kept, 0 broken" in ok.stdout, ok.stdout[-2000:]
+    files = tmp_path / "revolverl" / "runtime" / "files.py"
+    files.write_text(files.read_text() + "\nfrom revolverl.api import config  # an upward import\n")
+    broken = subprocess.run([lint, "--config", config, "--no-cache"], capture_output=True, text=True, env=env,
+                            cwd=tmp_path)  # fmt: skip
+    assert broken.returncode != 0 and "revolverl.runtime is not allowed to import revolverl.api" in broken.stdout

@@ -12,7 +12,7 @@ from tensordict import TensorDict
 
 from revolverl import tasks
 from revolverl.envs import TaskEnv
-from revolverl.envs.simulators import GymSim, MujocoSim
+from revolverl.envs.simulators import GymSim, MujocoSim, simulator_of
 from revolverl.envs.simulators.mujoco_envs import reproduces
 from revolverl.tasks.mujoco import MujocoTask
 
@@ -20,7 +20,7 @@ CPU = torch.device("cpu")
 
 
 def supports(task) -> bool:
-    return task.simulator == "mujoco"
+    return simulator_of(task) is MujocoSim
 
 
 def _env(task, num_envs, seed=0, threads=None):

@@ -22,7 +22,7 @@ Departures from the published method:
   being one point of that space) become the task's named features, a constant and optionally the
   original reward (``original``), from which the search then starts, as the authors' code starts
   from the standard reward's weights. The RMS scaling of the features is ours.
-- Learning time is the project's learning-speed metric (:func:`revolverl.analysis.frames_to_threshold`)
+- Learning time is the project's learning-speed metric (:func:`revolverl.rl.curves.frames_to_threshold`)
   on a PPO run of ``candidate_frames``, not Q-learning episodes to convergence; behaviour is the
   original reward's return (the issue: methods' signals use the original reward, not RevolveRL's M).
 - The paper's text was not available to us: population, offspring and step size follow DEAP's
@@ -47,11 +47,11 @@ import torch
 from deap import base, cma, tools
 from tensordict import TensorDictBase
 
-from revolverl.analysis.curves import final_performance, frames_to_threshold, moving_average
 from revolverl.baselines.base import BaselineResult
 from revolverl.envs.make import make_env
 from revolverl.envs.transforms import RewardSpec
 from revolverl.gp.program import RewardProgram
+from revolverl.rl.curves import final_performance, frames_to_threshold, moving_average
 from revolverl.rl.ppo import PPOConfig, PPOLearner
 from revolverl.tasks.base import Task
 

@@ -78,15 +78,13 @@ class MujocoTask(Task):
 
     @property
     def simulator(self) -> str:
-        """``mujoco`` (batched physics) where it reproduces the env with its ``env_kwargs`` (``BatchedEnv.kwargs``) and
-        option ``batched_physics`` is on (the default), else ``gym``. Only this class and :class:`PendulumTask`
-        (which decode the raw observation and read the info as the batched step gives them) get ``mujoco``; a
-        further subclass may read the env differently, so it gets ``gym``."""
-        # lazy: the envs layer imports the tasks, and importing it here would load it with every task
-        from revolverl.envs.simulators.mujoco_envs import reproduces
-
+        """``mujoco`` (batched physics) with option ``batched_physics`` on (the default), else ``gym``; the envs
+        layer gives gymnasium's envs where batched physics does not reproduce the env with its ``env_kwargs``
+        (:func:`revolverl.envs.simulators.simulator_of`). Only this class and :class:`PendulumTask` (which decode
+        the raw observation and read the info as the batched step gives them) ask for ``mujoco``; a further
+        subclass may read the env differently, so it gets ``gym``."""
         batched = self.options.get("batched_physics", True) and type(self) in (MujocoTask, PendulumTask)
-        return "mujoco" if batched and reproduces(self.env_id, self.env_kwargs) else "gym"
+        return "mujoco" if batched else "gym"
 
     @property
     def _layout(self):

@@ -28,13 +28,20 @@ SIMULATORS.register("blackjack", BlackjackSim)
 SIMULATORS.register("cartpole", CartPoleSim)
 
 
-def make_simulator(task: Task, num_envs: int, seed: int, device: torch.device | str) -> Simulator:
-    """The simulator ``task.simulator`` names, for ``num_envs`` envs.
+def simulator_of(task: Task) -> type[Simulator]:
+    """The simulator that steps ``task``: the one ``task.simulator`` names where it supports the task (batched
+    MuJoCo reproduces the env with its ``env_kwargs``), else gymnasium's envs.
 
     Raises:
         ValueError: an unknown simulator name (the message lists the accepted ones).
     """
-    return SIMULATORS.get(task.simulator)(task, num_envs, seed, torch.device(device))
+    cls = SIMULATORS.get(task.simulator)
+    return cls if cls.supports(task) else GymSim
 
 
-__all__ = ["SIMULATORS", "GymSim", "MujocoSim", "SimStep", "Simulator", "make_simulator"]
+def make_simulator(task: Task, num_envs: int, seed: int, device: torch.device | str) -> Simulator:
+    """The simulator of :func:`simulator_of` for ``num_envs`` envs of ``task``."""
+    return simulator_of(task)(task, num_envs, seed, torch.device(device))
+
+
+__all__ = ["SIMULATORS", "GymSim", "MujocoSim", "SimStep", "Simulator", "make_simulator", "simulator_of"]

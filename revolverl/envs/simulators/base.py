@@ -47,8 +47,10 @@ class Simulator:
         device: where the state lives and the outputs are written.
     """
 
-    #: the ``env_kwargs`` it reproduces (None: any; gymnasium's own envs take them all)
-    accepted_kwargs: frozenset[str] | None = None
+    @classmethod
+    def supports(cls, task: Task) -> bool:
+        """Whether it steps ``task`` as the task's gymnasium env would (else the task gets gymnasium's envs)."""
+        return True
 
     def __init__(self, task: Task, num_envs: int, seed: int, device: torch.device):
         self.task, self.num_envs, self.device = task, num_envs, torch.device(device)

@@ -42,7 +42,7 @@ from gymnasium.wrappers import OrderEnforcing, TimeLimit
 
 from revolverl.envs.simulators.base import SimStep
 from revolverl.envs.simulators.gym import GymSim
-from revolverl.envs.simulators.mujoco_envs import ENVS, READS
+from revolverl.envs.simulators.mujoco_envs import ENVS, READS, reproduces
 from revolverl.tasks.base import StepBatch, Task
 
 MAX_THREADS = 8
@@ -94,6 +94,11 @@ class MujocoSim(GymSim):
         ValueError: the env is not one of ``ENVS``, the task reads an info entry the
             vectorised step does not give, or ``threads < 1``.
     """
+
+    @classmethod
+    def supports(cls, task: Task) -> bool:
+        """Whether :data:`.mujoco_envs.ENVS` reproduces the task's env with its ``env_kwargs``."""
+        return reproduces(task.env_id, task.env_kwargs)
 
     def __init__(self, task: Task, num_envs: int, seed: int, device: torch.device, threads: int | None = None):
         if task.env_id not in ENVS:
