@@ -9,6 +9,7 @@ by the schemas (``gp.pop=abc`` is ours).
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -41,4 +42,14 @@ def run_cleanly(fn: Callable[[], Any]) -> Any:
         sys.exit(2)
 
 
+def _recipes_on_path() -> None:
+    """Put ``recipes/`` on the path of every process started from here: a launcher's jobs (submitit, locally or on
+    SLURM, which exports the environment) unpickle the recipe's function, which imports this module."""
+    here = str(Path(__file__).resolve().parent)
+    paths = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    if here not in paths:
+        os.environ["PYTHONPATH"] = os.pathsep.join([here, *paths])
+
+
+_recipes_on_path()
 store_defaults()

@@ -544,3 +544,19 @@ def test_a_long_run_says_its_plan_and_estimate_and_shows_frames_within_the_first
     assert first_frames < first_gen
     reported = sum(json.loads(p.read_text())["frames"] for p in (tmp_path / "progress").glob("*.json"))
     assert reported == sum(r.frames for r in read_journal(tmp_path / "evaluations.jsonl"))  # every frame trained
+
+
+def test_a_multirun_through_the_submitit_launcher(tmp_path):
+    """hydra/launcher=submitit_local: the SLURM launcher's submitit path (pickled jobs, one process each) on this
+    machine; each job's run directory holds its journal and its best reward."""
+    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
+    args = ["-m", "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=20", "seed=0,1", "gp.generations=1",
+            "select.top_k=1", "select.seeds=1", f"hydra.sweep.dir={tmp_path}"]  # fmt: skip
+    proc = _evolve(tmp_path, *args)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    runs = sorted(p.parent for p in tmp_path.glob("*/best_reward.json"))
+    assert [p.name for p in runs] == ["0_mock_seed0", "1_mock_seed1"]
+    for run in runs:
+        assert read_journal(run / "evaluations.jsonl") and RewardProgram.load(run / "best_reward.json").key
+        assert json.loads((run / "validation.json").read_text())["seeds"] == [250 + 1000 * int(run.name[-1])]
+    assert list(tmp_path.glob(".submitit/*/*_log.out"))  # submitit ran the jobs, not Hydra's basic launcher
