@@ -25,6 +25,7 @@ Variants (``--variants``, comma-separated; ``--list`` prints them):
   actions clipped to the bounds by the env (stored unclipped, as SB3 and CleanRL do) and the greedy
   action its mean, by patching ``revolverl.rl.networks`` and ``TaskEnv._step`` in this process only.
 * ``*logstd<v>*``: EXPERIMENT: the policy's log-std starts at ``v`` (ours: 0).
+* ``ours_desync``: EXPERIMENT: the training's sub-envs start out of phase (:func:`desynchronised_starts`).
 
     python bench/bench_parity.py --task swimmer --frames 50000 --seeds 700-704 \
         --variants sb3,ours,ours_1env --out docs/results/ppo_parity/swimmer_50k
@@ -65,6 +66,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "ours_logstd0.5": {"log_std": 0.5},
     "ours_normal_1env": {"dist": "normal", "algo": {"num_envs": 1}},
     "ours_normal_no_norm_no_anneal": {"dist": "normal", "algo": {"normalize_obs": False, "anneal_lr": False}},
+    "ours_desync": {"desync": True},
     "ours_1env_no_norm": {"algo": {"num_envs": 1, "normalize_obs": False}},
     "ours_sb3like": {"dist": "normal", "algo": {"num_envs": 1, "normalize_obs": False, "anneal_lr": False}},
 }
@@ -184,6 +186,32 @@ def log_std_start(value: float) -> Iterator[None]:
 
 
 @contextlib.contextmanager
+def desynchronised_starts() -> Iterator[None]:
+    """EXPERIMENT, for training only: after a full reset, sub-env ``i`` of ``E`` starts at step ``i * limit // E``
+    of its time limit, so the first episodes end at different steps and the envs' episodes are out of phase
+    from then on (ours: all ``E`` start together, so one batch holds the same 128 steps of 16 episodes)."""
+    from revolverl.envs.task_env import TaskEnv
+
+    reset0 = TaskEnv._reset
+
+    def _reset(self, tensordict=None, **kwargs):
+        out = reset0(self, tensordict, **kwargs)
+        if (tensordict is None or "_reset" not in tensordict) and self.num_envs > 1:
+            offset = torch.arange(self.num_envs) * (self.limit // self.num_envs)
+            if hasattr(self, "_ep"):  # the TaskEnv after 856a55b keeps its counters in _ep
+                self._ep.elapsed = offset.to(self._ep.elapsed)
+            else:
+                self._elapsed = offset.to(self._elapsed)
+        return out
+
+    TaskEnv._reset = _reset
+    try:
+        yield
+    finally:
+        TaskEnv._reset = reset0
+
+
+@contextlib.contextmanager
 def clipped_loc_greedy() -> Iterator[None]:
     """For evaluation: a TanhNormal policy's greedy action ``clip(loc)`` (affinely to the bounds), not ``tanh(loc)``."""
     from torchrl.modules import TanhNormal
@@ -222,7 +250,7 @@ def source() -> dict[str, str]:
 def train_ours(task_name: str, variant: dict[str, Any], seed: int, frames: int, episodes: int) -> Record:
     """Our PPO (``PPOConfig`` defaults with the variant's overrides and patches), scored by RevolveRL."""
     from revolverl import tasks
-    from revolverl.evaluation import run_seed
+    from revolverl.evaluation.scoring import score_seed, train_learner
     from revolverl.evaluation.seeds import post_seed
     from revolverl.rl import PPOConfig, evaluate
 
@@ -236,7 +264,10 @@ def train_ours(task_name: str, variant: dict[str, Any], seed: int, frames: int, 
         if "log_std" in variant:
             stack.enter_context(log_std_start(float(variant["log_std"])))
         t0 = time.perf_counter()
-        record, trained = run_seed(task, "original", cfg, seed)  # F_post: greedy, as every result is scored
+        # run_seed's two steps (the same calls), so that an experiment can patch the training alone
+        with desynchronised_starts() if variant.get("desync") else contextlib.nullcontext():
+            trained = train_learner(task, "original", cfg, seed=seed)
+        record = score_seed(task, "original", cfg, seed, trained, "total", t0)  # F_post: greedy, as every result
         wall = time.perf_counter() - t0
         sampled = evaluate(task, "original", trained.model, episodes, seed=post_seed(seed), deterministic=False)
         clip = None
@@ -251,7 +282,8 @@ def train_ours(task_name: str, variant: dict[str, Any], seed: int, frames: int, 
         F_post_clip=None if clip is None else float(np.mean(clip)), final_std=std, wall_time=wall,
         settings={**{k: v for k, v in vars(cfg).items() if k != "hidden"}, "hidden": list(cfg.hidden),
                   "dist": "normal (experiment)" if normal else "tanh_normal",
-                  "log_std_init": float(variant.get("log_std", 0.0)), **source()},
+                  "log_std_init": float(variant.get("log_std", 0.0)), "desync": bool(variant.get("desync")),
+                  **source()},
         post_fitness=[float(x) for x in record.episodes["fitness"]],
         post_fitness_sampled=[float(x) for x in sampled["fitness"]], post_fitness_clip=clip,
         curve=[[float(row[0]), float(row[1])] for row in record.curve],

@@ -89,3 +89,20 @@ def test_clipped_loc_greedy():
     with parity.clipped_loc_greedy():
         greedy = networks.action_dist(0, loc, scale, low, high).deterministic_sample
     assert torch.allclose(greedy, torch.tensor([[1.0, 2.0, -2.0]]))  # 2 * clip(loc, -1, 1)
+
+
+def test_desynchronised_starts():
+    from revolverl import tasks
+    from revolverl.envs.task_env import TaskEnv
+
+    def elapsed(env: TaskEnv) -> list[int]:
+        return (env._ep.elapsed if hasattr(env, "_ep") else env._elapsed).tolist()
+
+    task = tasks.get("swimmer")  # 1000 steps
+    with parity.desynchronised_starts():
+        env = TaskEnv(task, 4, seed=0)
+        env.reset()
+        assert elapsed(env) == [0, 250, 500, 750]
+    env = TaskEnv(task, 4, seed=0)
+    env.reset()
+    assert elapsed(env) == [0, 0, 0, 0]
