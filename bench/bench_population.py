@@ -6,9 +6,10 @@ minibatches of ``--minibatch-size``, lr 1e-3 annealed, gamma 0.98, GAE lambda 0.
 value coefficient 0.5, grad-norm 0.5, 64x64 tanh MLPs, observation normalisation, one torch
 thread (``--threads``). Prints the aggregate training frames per second (all learners' frames over the
 wall time, set-up included) of each and the ratio population / sequential last. For a
-MuJoCo task it also measures the raw physics rate (``mj_step`` of ``frame_skip`` substeps on
-the task's model, one core, times the cores) before and after each timed span, and prints the
-population's share of the mean of the two rates around it;
+MuJoCo task it also probes the raw physics rate (``mj_step`` of ``frame_skip`` substeps on
+the task's model) before and after each timed span, with as many processes side by side as the
+span runs, prints each probe, their spread and the span's share of the raw rate, and judges a span
+invalid (``INVALID RUN``) when its probes moved by more than :data:`DRIFT` (15%);
 ``--profile`` times the population's phases (physics, vectorised step, resets, policy,
 update) with wall-clock timers around them. ``--compile`` is ``algo.compile`` (``auto``, the default:
 each training as :func:`revolverl.rl.core.compiles` decides; ``true``, also a bare ``--compile``; ``false``).
@@ -118,6 +119,45 @@ def processes_fps(args: argparse.Namespace) -> float:
     ) as pool:
         spans = list(pool.map(_population_span, [part] * args.processes))
     return sum(f for f, _, _ in spans) / (max(e for _, _, e in spans) - min(s for _, s, _ in spans))
+
+
+DRIFT = 0.15  # a span whose probe before and after it differ by more than this is judged invalid
+
+
+def _probe(args: argparse.Namespace) -> float:
+    if _BARRIER is not None:
+        _BARRIER.wait()  # the probes of side-by-side processes run together, as the span's processes do
+    return raw_physics_rate(make_task(args))
+
+
+def raw_rates(args: argparse.Namespace, processes: int) -> list[float]:
+    """The raw rate of ``processes`` probes side by side (as many as the span they bracket uses), one per process.
+
+    A slow-down that hits two busy processes (a noisy neighbour, memory bandwidth) escapes a one-process probe.
+    """
+    if processes == 1:
+        return [_probe(args)]
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = mp.get_context("spawn")
+    with ProcessPoolExecutor(
+        processes, mp_context=ctx, initializer=_set_barrier, initargs=(ctx.Barrier(processes),)
+    ) as pool:
+        return list(pool.map(_probe, [args] * processes))
+
+
+def judge(span: str, before: list[float], after: list[float]) -> bool:
+    """Print the drift probe around one span (each process's rate, the spread, the move) and whether it holds."""
+    moved = np.mean(after) / np.mean(before) - 1.0
+    every = [*before, *after]
+    spread = (max(every) - min(every)) / np.mean(every)
+    ok = abs(moved) <= DRIFT
+    print(f"drift probe around the {span} ({len(before)} process{'es' if len(before) > 1 else ''}): before "
+          f"{', '.join(f'{r:.0f}' for r in before)}, after {', '.join(f'{r:.0f}' for r in after)} steps/s; "
+          f"moved {moved:+.1%}, spread {spread:.1%} (bound: moved within +-{DRIFT:.0%}): "
+          f"{'valid' if ok else 'INVALID, rerun'}")  # fmt: skip
+    return ok
 
 
 def raw_physics_rate(task, seconds: float = 3.0) -> float:
@@ -305,31 +345,38 @@ def main() -> None:
     if args.sequential_runs > 0:
         seq = sequential_fps(args, args.sequential_runs)
         print(f"RevolveRL ppo.train, sequential: {seq:9.0f} frames/s  ({args.sequential_runs} runs)")
+    from revolverl.envs.simulators import MujocoSim, simulator_of
     from revolverl.tasks.mujoco import MujocoTask
 
     task = make_task(args)
     mujoco = isinstance(task, MujocoTask)
-    # the raw rate before and after each span: this VM's speed drifts by 20% within minutes, so a span's
-    # share is taken against the mean of the two rates around it
-    raw = [raw_physics_rate(task)] if mujoco else []
+    # the raw rate before and after each span, probed by as many processes as the span runs: this VM's speed
+    # drifts by 20% within minutes, so a span's share is taken against the probes around it, and a span whose
+    # probes moved more than DRIFT is judged invalid
+    valid = True
+    probes = raw_rates(args, 1) if mujoco else []
     pop = population_fps(args)
     print(f"RevolveRL population (K={args.k}):   {pop:9.0f} frames/s")
     if mujoco:
-        raw.append(raw_physics_rate(task))
+        after = raw_rates(args, 1)
+        valid &= judge("population", probes, after)
+        cores = os.cpu_count() or 1
+        kind = "batched" if simulator_of(task) is MujocoSim else "gymnasium"
+        print(f"population at {pop / (np.mean([*probes, *after]) * cores):.1%} of the raw mj_step rate "
+              f"(one process's probe x {cores} cores; {kind} physics)")  # fmt: skip
     if args.processes > 1:
+        before = raw_rates(args, args.processes) if mujoco else []
         side = processes_fps(args)
         print(f"RevolveRL {args.processes} populations (K={args.k // args.processes} each), side by side: "
               f"{side:9.0f} frames/s")  # fmt: skip
         if mujoco:
-            raw.append(raw_physics_rate(task))
-    if mujoco:
-        cores = os.cpu_count() or 1
-        kind = "batched" if task.simulator == "mujoco" else "gymnasium"
-        print(f"raw mj_step rate, env steps/s on one core, before and after each span: "
-              f"{', '.join(f'{r:.0f}' for r in raw)}; x {cores} cores")  # fmt: skip
-        print(f"population at {pop / (np.mean(raw[:2]) * cores):.1%} of it ({kind} physics)")
-        if args.processes > 1:
-            print(f"{args.processes} populations side by side at {side / (np.mean(raw[1:]) * cores):.1%} of it")
+            after = raw_rates(args, args.processes)
+            valid &= judge(f"{args.processes} populations side by side", before, after)
+            machine = (sum(before) + sum(after)) / 2  # the processes' probes together: the machine's raw rate
+            print(f"{args.processes} populations side by side at {side / machine:.1%} of the raw mj_step rate "
+                  f"({args.processes} probes side by side)")  # fmt: skip
+    if mujoco and not valid:
+        print("INVALID RUN: the machine's speed moved during a span beyond the bound; rerun it")
     if args.profile:
         timer = PhaseTimer()
         t0 = time.perf_counter()
