@@ -11,7 +11,7 @@ from _recipes import compose_config
 
 from revolverl import tasks
 from revolverl.rl import DQNConfig, PPOConfig, algo_config, algo_dict, evaluate
-from revolverl.rl.algos import train
+from revolverl.rl.dqn import train
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -13,7 +13,7 @@ import importlib
 from collections.abc import Mapping
 from typing import Any
 
-from revolverl.baselines.base import BaselineResult, StepReward, make_config
+from revolverl.baselines.base import BaselineResult, StepReward
 from revolverl.rl import PPOConfig
 from revolverl.runtime.registry import Registry
 from revolverl.tasks import Task
@@ -22,7 +22,7 @@ BASELINES: Registry[str] = Registry("baseline")  # name -> the module holding it
 for _name in ("lisr", "eorp", "relara", "rosa"):
     BASELINES.register(_name, f"revolverl.baselines.{_name}")
 
-__all__ = ["BASELINES", "BaselineResult", "StepReward", "config", "defaults", "make_config", "train"]
+__all__ = ["BASELINES", "BaselineResult", "StepReward", "config", "defaults", "train"]
 
 
 def _module(name: str):

@@ -1,4 +1,4 @@
-"""What every baseline gives back, and the checks of its settings.
+"""What every baseline gives back.
 
 A baseline is a reward discovery or shaping method that trains its own final
 policy with the project's PPO (:class:`~revolverl.rl.ppo.PPOLearner`), on the
@@ -10,10 +10,9 @@ exactly as for an evolved program.
 
 from __future__ import annotations
 
-import dataclasses
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, TypeVar
+from typing import Any
 
 import torch
 from tensordict import TensorDictBase
@@ -22,7 +21,6 @@ from revolverl.envs.transforms import RewardSpec
 from revolverl.rl.record import TrainResult
 
 StepReward = Callable[[TensorDictBase], torch.Tensor]
-C = TypeVar("C")
 
 
 @dataclass
@@ -45,17 +43,3 @@ class BaselineResult:
     step_reward: StepReward | None = None
     search_frames: int = 0
     info: dict[str, Any] = field(default_factory=dict)
-
-
-def make_config(cls: type[C], name: str, options: Mapping[str, Any] | None) -> C:
-    """``cls(**options)``, with unknown keys named in one clear error.
-
-    Raises:
-        ValueError: an option ``cls`` does not have (the message lists the accepted ones).
-    """
-    options = dict(options or {})
-    accepted = sorted(f.name for f in dataclasses.fields(cls))
-    unknown = sorted(set(options) - set(accepted))
-    if unknown:
-        raise ValueError(f"unknown baselines.{name} keys {unknown}; accepted: {accepted}")
-    return cls(**options)

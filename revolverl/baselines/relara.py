@@ -270,7 +270,6 @@ class ShapedReward:
     def __init__(self, ra: RewardAgent):
         self.ra = copy.copy(ra)
         self.ra.ac = copy.deepcopy(ra.ac)
-        self.ra.update = self.ra.gae = None  # evaluation only
         self.beta = ra.beta
 
     def __call__(self, td: TensorDictBase) -> torch.Tensor:

@@ -1,6 +1,6 @@
 """Policy learners on TorchRL: PPO (the paper's learner) and DQN (its cross-algorithm check)."""
 
-from revolverl.rl.algos import ALGOS, AlgoConfig, algo_config, algo_dict, check_task
+from revolverl.rl.algos import ALGOS, AlgoConfig, algo_config, algo_dict
 from revolverl.rl.dqn import DQNConfig
 from revolverl.rl.evaluation import evaluate
 from revolverl.rl.population import train_population, train_population_until
@@ -16,7 +16,6 @@ __all__ = [
     "TrainResult",
     "algo_config",
     "algo_dict",
-    "check_task",
     "evaluate",
     "seed_run",
     "train",

@@ -1,4 +1,4 @@
-"""The policy learners by name (``algo=ppo|dqn``): one registry, configs from plain data, one ``train`` entry.
+"""The policy learners by name (``algo=ppo|dqn``): one registry and configs from plain data.
 
 Each config class says what it supports (``check_task``), as BenchMARL's configs do, so
 no caller checks the task itself; this module imports the learners, and they do not import it.
@@ -10,10 +10,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import asdict
 from typing import Any, NamedTuple
 
-from revolverl.envs import RewardSpec
 from revolverl.rl import dqn, ppo
 from revolverl.runtime.registry import Registry
-from revolverl.tasks.base import Task
 
 AlgoConfig = ppo.PPOConfig | dqn.DQNConfig
 
@@ -55,19 +53,3 @@ def algo_dict(cfg: AlgoConfig) -> dict[str, Any]:
     d = asdict(cfg)
     d["hidden"] = list(cfg.hidden)
     return {"name": algo_name(cfg), **d}
-
-
-def check_task(cfg: AlgoConfig, task: Task) -> None:
-    """Raise ``ValueError`` when the learner of ``cfg`` cannot train on ``task`` (before any training starts)."""
-    cfg.check_task(task)
-
-
-def train(
-    task: Task,
-    reward: RewardSpec | str,
-    cfg: AlgoConfig,
-    seed: int = 0,
-    progress: Callable[[int, int], None] | None = None,
-) -> ppo.TrainResult:
-    """Train with the learner of ``cfg`` (see :func:`revolverl.rl.ppo.train`)."""
-    return ALGOS.get(algo_name(cfg)).train(task, reward, cfg, seed=seed, progress=progress)
