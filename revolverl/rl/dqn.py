@@ -26,11 +26,11 @@ from torchrl.objectives import DQNLoss, HardUpdate
 
 from revolverl.envs.make import make_env
 from revolverl.envs.transforms import RewardSpec
+from revolverl.rl.networks import ACTIVATIONS
 from revolverl.rl.norm import DenseObservation
 from revolverl.rl.record import TrainResult, seed_run
 from revolverl.tasks.base import Task
 
-ACTIVATIONS = {"relu": nn.ReLU, "tanh": nn.Tanh}
 CURVE_FRAMES = 2048  # frames per learning-curve row (PPO's default batch)
 
 

@@ -11,6 +11,7 @@ from torchrl.envs import ExplorationType, set_exploration_type
 from revolverl.envs.make import make_env
 from revolverl.envs.transforms import RewardSpec
 from revolverl.rl.networks import ActorCritic
+from revolverl.rl.record import EPISODE_KEYS
 from revolverl.tasks.base import Task
 
 
@@ -38,7 +39,7 @@ def evaluate(
         and ``penalty`` (the penalty costs of the original reward, e.g. MuJoCo's control
         cost) of each episode.
     """
-    out: dict[str, list[float]] = {"fitness": [], "original_return": [], "return": [], "penalty": []}
+    out: dict[str, list[float]] = {name: [] for name in (*EPISODE_KEYS, "penalty")}
     if episodes == 0:
         return out
     num_envs = min(num_envs, episodes)
@@ -61,8 +62,7 @@ def evaluate(
                 learned += step_reward(td).reshape(num_envs).to(torch.float64)
                 nxt.set("episode_return", learned.clone().unsqueeze(-1))
                 learned[nxt.get("done").squeeze(-1)] = 0.0
-            for key, name in (("episode_fitness", "fitness"), ("episode_original_return", "original_return"),
-                              ("episode_return", "return"), ("episode_penalty", "penalty")):  # fmt: skip
+            for name, key in (*EPISODE_KEYS.items(), ("penalty", "episode_penalty")):
                 value = nxt.get(key, None)  # no episode_penalty where the reward has no penalty terms: 0
                 out[name] += [0.0] * int(done.sum()) if value is None else value.squeeze(-1)[done].tolist()
             counts += nxt.get("done").squeeze(-1).long()

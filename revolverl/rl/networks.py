@@ -29,6 +29,8 @@ from revolverl.rl.norm import (
     one_hot_normalize,
 )
 
+ACTIVATIONS: dict[str, type[nn.Module]] = {"relu": nn.ReLU, "tanh": nn.Tanh}  # ``algo.activation`` of every learner
+
 
 def _mlp(
     in_dim: int, out_dim: int, hidden: tuple[int, ...], activation: type[nn.Module], gain: float, index_input: bool
@@ -322,9 +324,9 @@ def make_actor_critic(
     """
     if obs_categories and obs_categories != obs_dim:
         raise ValueError(f"obs_categories={obs_categories} must equal obs_dim={obs_dim} (the one-hot's width)")
-    if activation not in ("tanh", "relu"):
-        raise ValueError(f"algo.activation={activation!r}; accepted: ['relu', 'tanh']")
-    act = {"tanh": nn.Tanh, "relu": nn.ReLU}[activation]
+    if activation not in ACTIVATIONS:
+        raise ValueError(f"algo.activation={activation!r}; accepted: {sorted(ACTIVATIONS)}")
+    act = ACTIVATIONS[activation]
     index = obs_categories > 0
     norm = (OneHotNorm(obs_dim) if index else RunningNorm(obs_dim)) if normalize_obs else nn.Identity()
     low = high = None

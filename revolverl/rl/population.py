@@ -34,7 +34,7 @@ from revolverl.gp.program import RewardProgram
 from revolverl.rl.core import PPOCore
 from revolverl.rl.networks import ActorCritic, BatchedActorCritic, make_actor_critic
 from revolverl.rl.ppo import PPOConfig
-from revolverl.rl.record import TrainResult, episode_returns, record_population
+from revolverl.rl.record import EPISODE_KEYS, TrainResult, episode_returns, record_population
 from revolverl.runtime import progress
 from revolverl.tasks.base import Task
 
@@ -202,8 +202,8 @@ def _rollout(
     """``steps`` lean steps of all sub-envs; the batch as ``[K, E, T, ...]`` tensors, and the next observations."""
     n = env.num_envs
     e = n // k
-    keys = {"reward": "reward", "done": "done", "terminated": "terminated", "fitness": "episode_fitness",
-            "original_return": "episode_original_return"}  # fmt: skip
+    keys = {"reward": "reward", "done": "done", "terminated": "terminated"}
+    keys.update({name: EPISODE_KEYS[name] for name in ("fitness", "original_return")})  # the return: episode_returns
     if env.task.has_penalty:
         keys["penalty"] = "reward_penalty"
     rec: dict[str, list[torch.Tensor]] = {m: [] for m in ("obs", "action", "log_prob", "next_obs", *keys)}

@@ -15,7 +15,11 @@ import numpy as np
 import torch
 from tensordict import TensorDictBase
 
-EPISODE_KEYS = {"fitness": "episode_fitness", "original_return": "episode_original_return", "return": "episode_return"}
+EPISODE_KEYS = {  # a record's name of each episode statistic -> the env's key
+    "fitness": "episode_fitness",
+    "original_return": "episode_original_return",
+    "return": "episode_return",
+}
 
 
 @dataclass
