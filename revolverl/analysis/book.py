@@ -23,7 +23,16 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from revolverl.analysis.plots import plot_curve_panels, plot_tac, plot_violins
-from revolverl.analysis.summary import ci_dict, fmt_ci, markdown, summarize, table2, training_curve
+from revolverl.analysis.summary import (
+    PERMUTATIONS,
+    THRESHOLD,
+    ci_dict,
+    fmt_ci,
+    markdown,
+    summarize,
+    table2,
+    training_curve,
+)
 from revolverl.evaluation.records import RunRecord, read_journal
 from revolverl.runtime.files import atomic_write_text, write_json
 
@@ -74,7 +83,11 @@ def _summary(cfg: dict[str, Any], runs: list[RunRecord], labels: dict[str, str] 
     # summarize() of a comparison folder's runs (comparison_runs), with its own settings and labels
     rewards = [str(r) for r in cfg["rewards"]]
     summary = summarize(
-        runs, rewards, float(cfg.get("threshold", 0.9)), int(cfg.get("permutations", 100_000)), int(cfg.get("seed", 0))
+        runs,
+        rewards,
+        float(cfg.get("threshold", THRESHOLD)),
+        int(cfg.get("permutations", PERMUTATIONS)),
+        int(cfg.get("seed", 0)),
     )
     for key, s in summary.items():
         s["label"] = (labels or {}).get(key, s["label"])

@@ -52,6 +52,9 @@ from revolverl.analysis.tac import tac
 if TYPE_CHECKING:  # analysis reads records; it imports nothing that trains
     from revolverl.evaluation.records import RunRecord
 
+THRESHOLD = 0.9  # the default learning-speed threshold: frames to this fraction of the way to the final fitness
+PERMUTATIONS = 100_000  # the default permutations of a comparison's tests (the paper's: 10^5)
+
 
 def reward_label(spec: str) -> str:
     """A short name for tables and legends: a ``file:`` program by its formula (else its file name), not its path."""
@@ -105,7 +108,7 @@ def seed_verdict(difference: float, pvalue: float, alpha: float = ALPHA) -> str:
 
 
 def seed_tests(
-    seeds_a: dict[int, float], seeds_b: dict[int, float], n_permutations: int = 100_000, seed: int = 0
+    seeds_a: dict[int, float], seeds_b: dict[int, float], n_permutations: int = PERMUTATIONS, seed: int = 0
 ) -> dict[str, Any]:
     """One reward's per-seed F_post (seed -> value) against the reference's: the seed-level statistics.
 
@@ -169,8 +172,8 @@ def episodic_stability(run: RunRecord) -> float:
 def summarize(
     runs: Sequence[RunRecord],
     rewards: Sequence[str],
-    threshold: float = 0.9,
-    n_permutations: int = 100_000,
+    threshold: float = THRESHOLD,
+    n_permutations: int = PERMUTATIONS,
     seed: int = 0,
 ) -> dict[str, dict[str, Any]]:
     """Per-reward summary of finished runs (see the module docstring); the first reward is the reference."""

@@ -19,13 +19,15 @@ from typing import Any, TypeVar
 
 from omegaconf import DictConfig, OmegaConf
 
+from revolverl.analysis.summary import PERMUTATIONS, THRESHOLD
 from revolverl.evaluation import FITNESS_MODES, Fidelity
 from revolverl.evaluation.seeds import SEARCH, VALIDATION
+from revolverl.evaluation.spec import FITNESS_MODE, WORST_FITNESS
 from revolverl.gp.evolution import EvolutionConfig
 from revolverl.rl import PPOConfig, algo_config
 from revolverl.rl.algos import algo_name
 from revolverl.runtime.backends import BACKENDS
-from revolverl.runtime.config import structured
+from revolverl.runtime.config import plain_data, structured
 from revolverl.runtime.tracking import MODES
 from revolverl.tasks.custom import TaskSpec
 
@@ -83,9 +85,9 @@ class FitnessConfig:
         worst: fitness of a program whose training fails or is non-finite (ours).
     """
 
-    mode: str = "total"
+    mode: str = FITNESS_MODE
     seeds: int = 10
-    worst: float = -1e9
+    worst: float = WORST_FITNESS
 
     def __post_init__(self):
         if self.mode not in FITNESS_MODES:
@@ -261,8 +263,8 @@ class CompareConfig:
     seeds: int = 3
     seed: int = 0
     eval_episodes: int = 100
-    threshold: float = 0.9
-    permutations: int = 100_000
+    threshold: float = THRESHOLD
+    permutations: int = PERMUTATIONS
     resume: str | None = None
 
     def __post_init__(self):
@@ -328,16 +330,6 @@ def load(schema: type[C], data: Mapping[str, Any] | DictConfig | C | None = None
     return cfg
 
 
-def _plain(obj: Any) -> Any:
-    if dataclasses.is_dataclass(obj):
-        return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
-    if isinstance(obj, list | tuple):
-        return [_plain(v) for v in obj]
-    if isinstance(obj, dict):
-        return {k: _plain(v) for k, v in obj.items()}
-    return obj
-
-
 def group_defaults() -> dict[tuple[str, str], dict[str, Any]]:
     """The defaults of every group as plain data, by (group, name): what ``conf/`` extends.
 
@@ -350,15 +342,15 @@ def group_defaults() -> dict[tuple[str, str], dict[str, Any]]:
 
     out: dict[tuple[str, str], dict[str, Any]] = {}
     for name, learner in ALGOS.items():
-        out[("algo", f"{name}_schema")] = {"name": name, **_plain(learner.config())}
+        out[("algo", f"{name}_schema")] = {"name": name, **plain_data(learner.config())}
     for group, schema in (("gp", GPGroup), ("fitness", FitnessConfig), ("evaluator", EvaluatorConfig),
                           ("logger", LoggerConfig), ("select", SelectConfig)):  # fmt: skip
-        out[(group, "schema")] = _plain(schema())
+        out[(group, "schema")] = plain_data(schema())
     from revolverl import baselines
 
     out[("baselines", "schema")] = baselines.defaults()
     groups = {"env", "algo", "gp", "fitness", "evaluator", "logger", "baselines", "select"}
     for recipe, schema in (("evolve", EvolveConfig), ("compare", CompareConfig), ("train", TrainConfig)):
-        top = _plain(schema())
+        top = plain_data(schema())
         out[(None, f"{recipe}_schema")] = {k: v for k, v in top.items() if k not in groups}
     return out

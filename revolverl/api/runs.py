@@ -12,6 +12,7 @@ from revolverl import tasks
 from revolverl.api.config import EnvConfig, EvaluatorConfig, LoggerConfig
 from revolverl.rl import algo_dict
 from revolverl.runtime import Backend, Tracker
+from revolverl.runtime.config import plain_data
 from revolverl.runtime.files import atomic_write_text
 from revolverl.tasks import Task
 
@@ -41,18 +42,8 @@ def make_backend(e: EvaluatorConfig) -> Backend:
 
 def plain(cfg: Any) -> dict[str, Any]:
     """A loaded config as plain data (what ``config.yaml`` holds, and what loads back into it)."""
-
-    def walk(x: Any) -> Any:
-        if isinstance(x, dict):
-            return {k: walk(v) for k, v in x.items()}
-        if isinstance(x, list | tuple):
-            return [walk(v) for v in x]
-        return x
-
     data = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)}
-    out = {k: walk(dataclasses.asdict(v)) if dataclasses.is_dataclass(v) else walk(v) for k, v in data.items()}
-    out["algo"] = walk(algo_dict(cfg.algo))
-    return out
+    return plain_data({**data, "algo": algo_dict(cfg.algo)})
 
 
 def save_config(run_dir: Path, cfg: Any) -> None:

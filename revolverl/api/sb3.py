@@ -21,6 +21,7 @@ import torch
 from omegaconf import OmegaConf
 
 from revolverl import tasks
+from revolverl.analysis.summary import PERMUTATIONS, THRESHOLD
 from revolverl.envs.wrapper import EvolvedRewardWrapper
 from revolverl.evaluation import EvalResult, EvalSpec, Evaluator, RunRecord, comparison_seeds
 from revolverl.evaluation.seeds import post_seed
@@ -165,8 +166,8 @@ def sb3_compare(config: dict[str, Any], out: str | Path, progress: bool = True) 
         "seeds": int(config["seeds"]),
         "seed": int(config.get("seed", 0)),
         "eval_episodes": int(config["eval_episodes"]),
-        "threshold": float(config.get("threshold", 0.9)),
-        "permutations": int(config.get("permutations", 100_000)),
+        "threshold": float(config.get("threshold", THRESHOLD)),
+        "permutations": int(config.get("permutations", PERMUTATIONS)),
         "algo": {
             "name": "sb3_dqn",
             "frames": int(config["frames"]),

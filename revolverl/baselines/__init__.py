@@ -15,6 +15,7 @@ from typing import Any
 
 from revolverl.baselines.base import BaselineResult, StepReward
 from revolverl.rl import PPOConfig
+from revolverl.runtime.config import plain_data, structured
 from revolverl.runtime.registry import Registry
 from revolverl.tasks import Task
 
@@ -35,19 +36,12 @@ def config(name: str, options: Mapping[str, Any] | None = None) -> Any:
     Raises:
         ValueError: unknown baseline, key, type or value (named in the message).
     """
-    from revolverl.runtime.config import structured
-
     return structured(_module(name).Config, options, f"baselines.{name}")
 
 
 def defaults() -> dict[str, dict[str, Any]]:
     """Every baseline's default settings as plain data (what ``conf/baselines/default.yaml`` extends)."""
-    import dataclasses
-
-    def plain(x: Any) -> Any:
-        return list(x) if isinstance(x, tuple) else x
-
-    return {n: {k: plain(v) for k, v in dataclasses.asdict(_module(n).Config()).items()} for n in BASELINES}
+    return {n: plain_data(_module(n).Config()) for n in BASELINES}
 
 
 def train(

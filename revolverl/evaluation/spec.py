@@ -8,6 +8,8 @@ from typing import Any
 
 FIDELITIES = ("full", "halving")
 RUN_ONLY = ("threads", "device", "compile")  # learner keys that say how a training runs, not what it trains
+FITNESS_MODE = "total"  # the default fitness mode: F_train + F_post (the paper's); ``fitness.mode`` reads it
+WORST_FITNESS = -1e9  # the default fitness of a failed training (ours); ``fitness.worst`` reads it
 
 
 @dataclass
@@ -70,8 +72,8 @@ class EvalSpec:
     task_options: dict[str, Any]
     algo: dict[str, Any]
     seeds: list[int]
-    mode: str = "total"
-    worst: float = -1e9
+    mode: str = FITNESS_MODE
+    worst: float = WORST_FITNESS
     fidelity: Fidelity = field(default_factory=Fidelity)
     eval_episodes: int | None = None
     baselines: dict[str, dict[str, Any]] = field(default_factory=dict)

@@ -153,6 +153,26 @@ def structured(cls: type[C], data: Mapping[str, Any] | None, prefix: str) -> C:
     return _tuples(obj)
 
 
+def plain_data(obj: Any) -> Any:
+    """``obj`` as plain data: dataclasses as dicts of their fields and tuples as lists, at every depth
+    (what :func:`structured` reads back; journals, ``config.yaml`` and the ``conf/`` defaults).
+
+    Examples:
+        >>> @dataclasses.dataclass
+        ... class Net:
+        ...     hidden: tuple[int, ...] = (64, 64)
+        >>> plain_data({"net": Net(), "seeds": (1, 2)})
+        {'net': {'hidden': [64, 64]}, 'seeds': [1, 2]}
+    """
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: plain_data(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, list | tuple):
+        return [plain_data(v) for v in obj]
+    if isinstance(obj, dict):
+        return {k: plain_data(v) for k, v in obj.items()}
+    return obj
+
+
 def _check_groups(cls: type, data: Mapping[str, Any], prefix: str) -> None:
     # a scalar where the schema has a nested group (``gp.fidelity=halving`` for ``gp.fidelity.kind``):
     # OmegaConf's own message loses the key, so name it here
