@@ -380,10 +380,12 @@ def _fmt(x: float | None) -> str:
     return "" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.2f}"
 
 
-def summarize(out: Path, reference: str = "sb3") -> dict[str, Any]:
-    """``summary.json`` and ``summary.md``: per variant its per-seed F_post, mean and p against ``reference``."""
+def summarize(out: Path, reference: str = "sb3", baseline: str = "ours") -> dict[str, Any]:
+    """``summary.json`` and ``summary.md``: per variant its per-seed F_post, mean and p against ``reference``
+    (and against ``baseline``: what a variant changes in our default learner)."""
     runs = load_runs(out)
     ref = [r["F_post"] for r in runs.get(reference, [])]
+    base = [r["F_post"] for r in runs.get(baseline, [])]
     rows = {}
     for name in sorted(runs, key=lambda n: (n != reference, list(VARIANTS).index(n) if n in VARIANTS else 99, n)):
         recs = runs[name]
@@ -397,6 +399,7 @@ def summarize(out: Path, reference: str = "sb3") -> dict[str, Any]:
             "seeds": [r["seed"] for r in recs], "F_post": post, "F_post_mean": float(np.mean(post)),
             "F_post_sd": float(np.std(post, ddof=1)) if len(post) > 1 else math.nan,
             "p_vs_" + reference: seed_test(post, ref) if ref and name != reference else None,
+            "p_vs_" + baseline: seed_test(post, base) if base and name not in (reference, baseline) else None,
             "F_post_sampled_mean": mean("F_post_sampled"), "F_post_clip_mean": mean("F_post_clip"),
             "F_post_clip": [r.get("F_post_clip") for r in recs], "F_train_mean": mean("F_train"),
             "final_std_mean": float(np.mean([np.mean(r["final_std"]) for r in recs if r.get("final_std")]))
@@ -412,19 +415,21 @@ def summarize(out: Path, reference: str = "sb3") -> dict[str, Any]:
         "",
         "F_post: mean end-goal metric over the greedy evaluation episodes of each seed (RevolveRL's",
         f"`evaluate`, the same code for both learners). p: exact two-sided permutation test of the per-seed F_post "
-        f"means against `{reference}`, unpaired. Sampled: the same episodes with sampled actions; clip(loc): a "
-        "tanh-squashed policy's greedy action taken as clip(loc) instead of tanh(loc). Written by "
+        f"means against `{reference}` (and `{baseline}`), unpaired. Sampled: the same episodes with sampled actions; "
+        "clip(loc): a tanh-squashed policy's greedy action taken as clip(loc) instead of tanh(loc). Written by "
         "`bench/bench_parity.py`.",
         "",
-        f"| variant | F_post per seed | mean | sd | p vs {reference} | sampled | clip(loc) | F_train | final std |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        f"| variant | F_post per seed | mean | sd | p vs {reference} | p vs {baseline} | sampled | clip(loc) | F_train "
+        "| final std |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, r in rows.items():
         per_seed = ", ".join(f"{s}: {v:.2f}" for s, v in zip(r["seeds"], r["F_post"], strict=True))
-        p = r["p_vs_" + reference]
+        p, q = r["p_vs_" + reference], r["p_vs_" + baseline]
         lines.append(
             f"| `{name}` | {per_seed} | {r['F_post_mean']:.2f} | {_fmt(r['F_post_sd'])} | "
-            f"{'' if p is None else f'{p:.3g}'} | {_fmt(r['F_post_sampled_mean'])} | {_fmt(r['F_post_clip_mean'])} | "
+            f"{'' if p is None else f'{p:.3g}'} | {'' if q is None else f'{q:.3g}'} | "
+            f"{_fmt(r['F_post_sampled_mean'])} | {_fmt(r['F_post_clip_mean'])} | "
             f"{_fmt(r['F_train_mean'])} | {_fmt(r['final_std_mean'])} |"
         )
     (out / "summary.md").write_text("\n".join(lines) + "\n")
