@@ -14,7 +14,7 @@ from revolverl.baselines import config, eorp
 from revolverl.baselines import train as train_baseline
 from revolverl.envs import make_env
 from revolverl.envs.transforms import RewardSpec
-from revolverl.rl.evaluation import evaluate
+from revolverl.rl.episodes import evaluate
 from revolverl.rl.ppo import PPOConfig
 
 TINY = PPOConfig(frames=1024, frames_per_batch=256, num_envs=8, minibatch_size=128, epochs=2, lr=1e-3, eval_episodes=0)

@@ -14,7 +14,7 @@ from revolverl.baselines import lisr
 from revolverl.gp.operators import GPConfig, make_toolbox
 from revolverl.gp.primitives import make_pset
 from revolverl.gp.program import RewardProgram
-from revolverl.rl.evaluation import evaluate
+from revolverl.rl.episodes import evaluate
 from revolverl.rl.ppo import PPOConfig, PPOLearner
 
 TINY = PPOConfig(frames=1024, frames_per_batch=256, num_envs=4, minibatch_size=128, epochs=2, lr=1e-3, eval_episodes=0)

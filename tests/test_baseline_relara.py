@@ -9,7 +9,7 @@ import torch
 from revolverl import baselines, tasks
 from revolverl.baselines import relara
 from revolverl.envs.make import make_env
-from revolverl.rl.evaluation import evaluate
+from revolverl.rl.episodes import evaluate
 from revolverl.rl.ppo import PPOConfig, PPOLearner
 
 TINY = dict(frames_per_batch=512, num_envs=8, minibatch_size=256, epochs=2, lr=1e-3, eval_episodes=0)

@@ -11,7 +11,7 @@ from tensordict import TensorDict
 
 from revolverl import baselines, tasks
 from revolverl.baselines import rosa
-from revolverl.rl.evaluation import evaluate
+from revolverl.rl.episodes import evaluate
 from revolverl.rl.ppo import PPOConfig, PPOLearner
 
 SMALL = PPOConfig(frames=2048, frames_per_batch=256, num_envs=4, minibatch_size=64, epochs=2, lr=1e-3,

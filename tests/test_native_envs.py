@@ -13,7 +13,7 @@ from revolverl.envs import TaskEnv, make_env
 from revolverl.envs.simulators import SIMULATORS, GymSim
 from revolverl.envs.simulators.native import CardQueue, CartPoleSim, NativeSim, TaxiSim, taxi_tables
 from revolverl.envs.simulators.native.blackjack import DECK
-from revolverl.rl.evaluation import evaluate
+from revolverl.rl.episodes import evaluate
 from revolverl.rl.ppo import PPOConfig, train
 
 CPU = torch.device("cpu")

@@ -29,7 +29,7 @@ from revolverl.gp.program import RewardProgram
 from revolverl.runtime.backends import Backend
 from revolverl.runtime.files import atomic_write_text
 
-# SB3's DQN defaults, but lr 1e-4, target update 10k steps, exploration fraction 0.1 (the issue's cross-check)
+# SB3's DQN defaults, but lr 1e-4, target update 10k steps, exploration fraction 0.1 (the cross-algorithm check)
 SB3_DQN = {"learning_rate": 1e-4, "target_update_interval": 10_000, "exploration_fraction": 0.1}
 
 
@@ -85,7 +85,7 @@ def train_one(
 
     ``threads`` is torch's thread count: one, as every RevolveRL training job has. SB3's 64x64
     MLP on batches of 32 gains nothing from more, and two threads on a busy 2-core machine made
-    each gradient step 4x slower (55 s against 14 s for 10k Taxi frames, measured 2026-12-18).
+    each gradient step about 4x slower on 10k Taxi frames.
     """
     from stable_baselines3 import DQN
     from stable_baselines3.common.callbacks import BaseCallback

@@ -33,7 +33,7 @@ class BaselineResult:
         reward: the learned reward when it is a program (LISR, EORP), else ``original``:
             evaluation returns are computed under it.
         step_reward: the learned reward when it is a network (ReLara, ROSA; see
-            :func:`revolverl.rl.evaluation.evaluate`); it takes precedence over ``reward``.
+            :func:`revolverl.rl.episodes.evaluate`); it takes precedence over ``reward``.
         search_frames: every environment frame the method used, the final policy's included.
         info: JSON-able details of the method (best program, Pareto front, shaping statistics).
     """

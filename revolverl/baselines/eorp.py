@@ -24,7 +24,7 @@ Departures from the published method:
   from the standard reward's weights. The RMS scaling of the features is ours.
 - Learning time is the project's learning-speed metric (:func:`revolverl.rl.curves.frames_to_threshold`)
   on a PPO run of ``candidate_frames``, not Q-learning episodes to convergence; behaviour is the
-  original reward's return (the issue: methods' signals use the original reward, not RevolveRL's M).
+  original reward's return (every method's signals use the original reward, not RevolveRL's M).
 - The paper's text was not available to us: population, offspring and step size follow DEAP's
   MO-CMA-ES example (mu = lambda = 10); generations and the candidate budget are ours, sized to keep
   the search a few times ``algo.frames``.

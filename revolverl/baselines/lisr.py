@@ -19,7 +19,7 @@ generation every ``segment`` frames; the champion's tree is returned as
 
 Departures from the published method:
 
-* PPO for every member (the issue trains every method with the same PPO), not
+* PPO for every member (every method trains with the same PPO), not
   LISR's off-policy learners (SAC, and its discrete variant) that all sample one shared
   replay buffer: a member learns from its own on-policy rollouts only.
 * No separate neuroevolution population of actors (LISR inherits CERL's: k actors

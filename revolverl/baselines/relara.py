@@ -263,7 +263,7 @@ class _Trainer:
 class ShapedReward:
     """The learned reward of one step: ``original_reward + beta * r_A`` with the RA's deterministic shaping.
 
-    A :data:`~revolverl.baselines.base.StepReward` for :func:`revolverl.rl.evaluation.evaluate`: it holds its own
+    A :data:`~revolverl.baselines.base.StepReward` for :func:`revolverl.rl.episodes.evaluate`: it holds its own
     copy of the RA's networks, so later training does not change it.
     """
 

@@ -39,10 +39,10 @@ from revolverl.gp.vm import Assembly
 from revolverl.runtime.registry import Registry
 
 _INPLACE = {"add": torch.Tensor.add_, "sub": torch.Tensor.sub_, "mul": torch.Tensor.mul_}
-BACKENDS: Registry[str] = Registry("backend")  # how a compiled program runs: name -> where
-BACKENDS.register("auto", "the Numba register machine on CPU inputs, torch ops elsewhere")
-BACKENDS.register("torch", "torch ops, on any device")
-BACKENDS.register("numba", "the Numba register machine, CPU inputs only")
+KERNELS: Registry[str] = Registry("backend")  # how a compiled program runs (``backend=``): name -> where
+KERNELS.register("auto", "the Numba register machine on CPU inputs, torch ops elsewhere")
+KERNELS.register("torch", "torch ops, on any device")
+KERNELS.register("numba", "the Numba register machine, CPU inputs only")
 _NP_DTYPES = {torch.float32: "float32", torch.float64: "float64"}
 
 
@@ -192,7 +192,7 @@ class CompiledProgram:
             fast = self._call_numba_fast(inputs, dtype)
             if fast is not None:
                 return fast
-        BACKENDS.get(backend)  # an unknown name: one error listing the accepted ones
+        KERNELS.get(backend)  # an unknown name: one error listing the accepted ones
         if dtype not in _NP_DTYPES:
             raise ValueError(f"dtype {dtype} is not supported; accepted: torch.float32, torch.float64")
         values = {}

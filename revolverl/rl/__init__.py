@@ -2,7 +2,7 @@
 
 from revolverl.rl.algos import ALGOS, AlgoConfig, algo_config, algo_dict
 from revolverl.rl.dqn import DQNConfig
-from revolverl.rl.evaluation import evaluate
+from revolverl.rl.episodes import evaluate
 from revolverl.rl.population import train_population, train_population_until
 from revolverl.rl.ppo import PPOConfig, PPOLearner, train
 from revolverl.rl.record import TrainResult, seed_run

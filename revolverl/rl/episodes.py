@@ -1,4 +1,4 @@
-"""Evaluation episodes of a trained policy: F_post, the returns behind the TAC, the penalty costs."""
+"""Evaluation episodes of a trained policy, greedy by default: F_post, the returns behind the TAC, the penalty costs."""
 
 from __future__ import annotations
 
