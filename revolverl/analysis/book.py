@@ -23,17 +23,10 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from revolverl.analysis.plots import plot_curve_panels, plot_tac, plot_violins
-from revolverl.analysis.summary import (
-    PERMUTATIONS,
-    THRESHOLD,
-    ci_dict,
-    fmt_ci,
-    markdown,
-    summarize,
-    table2,
-    training_curve,
-)
+from revolverl.analysis.stats import PERMUTATIONS
+from revolverl.analysis.summary import ci_dict, fmt_ci, markdown, summarize, table2, training_curve
 from revolverl.evaluation.records import RunRecord, read_journal
+from revolverl.rl.curves import THRESHOLD
 from revolverl.runtime.files import atomic_write_text, write_json
 
 JOURNAL = "runs.jsonl.gz"  # a comparison's journal in the book: compressed, byte-stable (api.reproduce)

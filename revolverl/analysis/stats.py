@@ -33,6 +33,7 @@ __all__ = [
 ]
 
 # elements of one chunk of permutations (rows x pooled size): 2^22 float64 = 32 MiB
+PERMUTATIONS = 100_000  # the default permutations of a test (the paper's: 10^5; compare's ``permutations``)
 _CHUNK_ELEMENTS = 1 << 22
 # permutation_test draws value counts instead of shuffling where the sample has at most 1/4 as many distinct values
 _DISTINCT_SHARE = 4
@@ -102,7 +103,7 @@ def _check_confidence(confidence: float) -> None:
 def permutation_test(
     a: ArrayLike,
     b: ArrayLike,
-    n: int = 100_000,
+    n: int = PERMUTATIONS,
     seed: int | np.random.Generator | None = None,
 ) -> PermutationResult:
     """Two-sided two-sample permutation test of the difference of means.
@@ -173,7 +174,7 @@ def permutation_test(
 def seed_permutation_test(
     a: ArrayLike,
     b: ArrayLike,
-    n: int = 100_000,
+    n: int = PERMUTATIONS,
     seed: int | np.random.Generator | None = None,
     max_exact: int = 200_000,
 ) -> PermutationResult:
@@ -227,7 +228,7 @@ def seed_permutation_test(
 def paired_permutation_test(
     a: ArrayLike,
     b: ArrayLike,
-    n: int = 100_000,
+    n: int = PERMUTATIONS,
     seed: int | np.random.Generator | None = None,
     max_exact: int = 1 << 17,
 ) -> PermutationResult:

@@ -41,6 +41,7 @@ import numpy as np
 
 from revolverl.analysis.curves import final_performance, frames_to_threshold, stability
 from revolverl.analysis.stats import (
+    PERMUTATIONS,
     mean_ci,
     paired_permutation_test,
     permutation_test,
@@ -48,12 +49,10 @@ from revolverl.analysis.stats import (
     seeds_won,
 )
 from revolverl.analysis.tac import tac
+from revolverl.rl.curves import THRESHOLD
 
 if TYPE_CHECKING:  # analysis reads records; it imports nothing that trains
     from revolverl.evaluation.records import RunRecord
-
-THRESHOLD = 0.9  # the default learning-speed threshold: frames to this fraction of the way to the final fitness
-PERMUTATIONS = 100_000  # the default permutations of a comparison's tests (the paper's: 10^5)
 
 
 def reward_label(spec: str) -> str:

@@ -19,13 +19,14 @@ from typing import Any, TypeVar
 
 from omegaconf import DictConfig, OmegaConf
 
-from revolverl.analysis.summary import PERMUTATIONS, THRESHOLD
+from revolverl.analysis.stats import PERMUTATIONS
 from revolverl.evaluation import FITNESS_MODES, Fidelity
 from revolverl.evaluation.seeds import SEARCH, VALIDATION
 from revolverl.evaluation.spec import FITNESS_MODE, WORST_FITNESS
 from revolverl.gp.evolution import EvolutionConfig
 from revolverl.rl import PPOConfig, algo_config
 from revolverl.rl.algos import algo_name
+from revolverl.rl.curves import THRESHOLD
 from revolverl.runtime.backends import BACKENDS
 from revolverl.runtime.config import plain_data, structured
 from revolverl.runtime.tracking import MODES

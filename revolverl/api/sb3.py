@@ -21,11 +21,12 @@ import torch
 from omegaconf import OmegaConf
 
 from revolverl import tasks
-from revolverl.analysis.summary import PERMUTATIONS, THRESHOLD
+from revolverl.analysis.stats import PERMUTATIONS
 from revolverl.envs.wrapper import EvolvedRewardWrapper
 from revolverl.evaluation import EvalResult, EvalSpec, Evaluator, RunRecord, comparison_seeds
 from revolverl.evaluation.seeds import post_seed
 from revolverl.gp.program import RewardProgram
+from revolverl.rl.curves import THRESHOLD
 from revolverl.runtime.backends import Backend
 from revolverl.runtime.files import atomic_write_text
 

@@ -51,7 +51,7 @@ from revolverl.baselines.base import BaselineResult
 from revolverl.envs.make import make_env
 from revolverl.envs.transforms import RewardSpec
 from revolverl.gp.program import RewardProgram
-from revolverl.rl.curves import final_performance, frames_to_threshold, moving_average
+from revolverl.rl.curves import THRESHOLD, final_performance, frames_to_threshold, moving_average
 from revolverl.rl.ppo import PPOConfig, PPOLearner
 from revolverl.tasks.base import Task
 
@@ -96,7 +96,7 @@ class Config:
     scale_frames: int = 2048
     window: float = 0.1
     smooth: int = 10
-    time_fraction: float = 0.9
+    time_fraction: float = THRESHOLD
     select: str = "behaviour"
 
     def __post_init__(self):

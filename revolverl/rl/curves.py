@@ -21,6 +21,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+THRESHOLD = 0.9  # the default learning-speed fraction (compare's ``threshold``): of the way to the final fitness
+
 __all__ = ["check_curve", "final_performance", "frames_to_threshold", "moving_average", "stability", "window_mask"]
 
 
@@ -98,7 +100,7 @@ def final_performance(frames: ArrayLike, values: ArrayLike, window: float = 0.1)
 def frames_to_threshold(
     frames: ArrayLike,
     values: ArrayLike,
-    fraction: float = 0.9,
+    fraction: float = THRESHOLD,
     final: float | None = None,
     start: float | None = None,
     window: float = 0.1,
