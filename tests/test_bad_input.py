@@ -104,7 +104,7 @@ CASES = [
     ("evolve", ["+fitness.runs=3"], "unknown key fitness.runs; accepted: ['mode', 'seeds', 'worst']"),
     ("evolve", ["+evaluator.cpus=3"], "unknown key evaluator.cpus; accepted: ['address', 'backend', 'batch'"),
     ("evolve", ["+logger.entity=me"], "unknown key logger.entity; accepted: ['group', 'mode', 'project', 'tags']"),
-    ("evolve", ["+env.render=1"], "unknown key env.render; accepted: ['name', 'options', 'quick_frames', 'task']"),
+    ("evolve", ["+env.render=1"], "unknown key env.render; accepted: ['name', 'options', 'quick_frames', 'rates', "),
     (
         "train",
         ["env=taxi", "algo=dqn", "+algo.bogus=1"],
