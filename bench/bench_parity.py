@@ -108,14 +108,14 @@ def seed_test(a: list[float], b: list[float]) -> float:
     """
     x, y = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
     pooled, n = np.concatenate([x, y]), len(x)
-    observed = abs(x.mean() - y.mean())
-    total, count, extreme = pooled.sum(), 0, 0
+    observed = float(abs(x.mean() - y.mean()))
+    total, count, extreme = float(pooled.sum()), 0, 0
     for idx in itertools.combinations(range(len(pooled)), n):
-        s = pooled[list(idx)].sum()
+        s = float(pooled[list(idx)].sum())
         diff = abs(s / n - (total - s) / len(y))
         count += 1
-        extreme += diff >= observed - 1e-12 * max(1.0, observed)
-    return extreme / count
+        extreme += bool(diff >= observed - 1e-12 * max(1.0, observed))
+    return float(extreme / count)
 
 
 # --------------------------------------------------------------------------------------------- experiments
