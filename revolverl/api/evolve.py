@@ -63,11 +63,10 @@ class EvolveResult:
             what = "F_post" if v.metric == "post" else "fitness"
             figs = [x for x in v.best.figures.values() if math.isfinite(x)]
             orig = [x for x in v.original.values() if math.isfinite(x)]
-            mean = lambda xs: f"{sum(xs) / len(xs):.4g}" if xs else "n/a"  # noqa: E731
             search = self.logbook[-1].frames if self.logbook else 0
             share = v.trained_frames / max(1, v.trained_frames + search)
-            out.append(f"validation on seeds {v.seeds} ({v.frames:,} frames each): {what} {mean(figs)} against "
-                       f"the original reward's {mean(orig)}; advantage {advantage_text(v.best)} (mean [95% "
+            out.append(f"validation on seeds {v.seeds} ({v.frames:,} frames each): {what} {_mean(figs)} against "
+                       f"the original reward's {_mean(orig)}; advantage {advantage_text(v.best)} (mean [95% "
                        f"t-interval], paired by seed; chosen of {len(v.candidates)}); {v.trained_frames:,} frames, "
                        f"{share:.0%} of the run's, {v.wall_time:.0f} s")  # fmt: skip
             out.append(f"verdict: {v.says}")
@@ -82,6 +81,10 @@ class EvolveResult:
                        f"{ref.get('floor', 0):g} in {ref['post_episodes_scoring']} of {ref['post_episodes']} "
                        f"episodes)")  # fmt: skip
         return out
+
+
+def _mean(values: list[float]) -> str:
+    return f"{sum(values) / len(values):.4g}" if values else "n/a"
 
 
 def interval(figures: dict[str, Any]) -> str:
