@@ -11,13 +11,27 @@ from _common import run_cleanly  # noqa: E402  (stores the groups' defaults in H
 
 CONFIGS = {"evolve": "config", "train": "train", "compare": "compare"}
 
-__all__ = ["CONFIGS", "ROOT", "compose_config", "run_cleanly", "without_times"]
+__all__ = ["CONFIGS", "ROOT", "compose_config", "result_plan", "run_cleanly", "without_times"]
 
 
 def compose_config(recipe: str, args: list[str]):
     """The config ``recipes/<recipe>.py`` would get for the command-line overrides ``args``."""
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
         return compose(CONFIGS[recipe], overrides=list(args))
+
+
+def result_plan(name: str):
+    """What ``python recipes/reproduce.py result=<name>`` would run (its ``ResultPlan``) and the composed config."""
+    from hydra.core.hydra_config import HydraConfig
+    from reproduce import plan
+
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        cfg = compose("reproduce", overrides=[f"result={name}"], return_hydra_config=True)
+        HydraConfig.instance().set_config(cfg)  # plan() records the command line from it
+        try:
+            return plan(cfg), cfg
+        finally:
+            HydraConfig.instance().cfg = None
 
 
 def without_times(record):

@@ -6,7 +6,7 @@ No test here compiles anything: ``torch.compile`` is lazy, and :class:`PPOCore` 
 import os
 
 import pytest
-from _recipes import ROOT, compose_config
+from _recipes import compose_config, result_plan
 
 from revolverl import tasks
 from revolverl.api.config import EvolveConfig, TrainConfig, load
@@ -102,16 +102,6 @@ def test_a_user_set_inductor_cache_dir_is_kept(monkeypatch, tmp_path):
 @pytest.mark.parametrize("name", ["hopper", "taxi"])
 def test_the_committed_results_train_eager(name):
     # conf/result pins algo.compile=false in every PPO stage: the committed runs regenerate as they were made
-    from hydra import compose, initialize_config_dir
-    from hydra.core.hydra_config import HydraConfig
-    from reproduce import plan  # recipes/ is on sys.path through _recipes
-
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
-        cfg = compose("reproduce", overrides=[f"result={name}"], return_hydra_config=True)
-        HydraConfig.instance().set_config(cfg)
-        try:
-            p = plan(cfg)
-        finally:
-            HydraConfig.instance().cfg = None
+    p, _ = result_plan(name)
     stages = [*p.evolves.values(), p.compare]
     assert len(stages) == 4 and all(s["algo"]["compile"] is False for s in stages)

@@ -236,18 +236,9 @@ RESULT_CONFIGS = sorted(p.stem for p in (ROOT.parents[1] / "conf" / "result").gl
 def test_every_result_config_composes_into_its_plan(name: str):
     # what `python recipes/reproduce.py result=<name>` would run, without running it: a typo in a result's
     # overrides or keys fails here, not an hour into the run
-    from _recipes import ROOT as REPO  # puts recipes/ on sys.path
-    from hydra import compose, initialize_config_dir
-    from hydra.core.hydra_config import HydraConfig
-    from reproduce import plan
+    from _recipes import result_plan
 
-    with initialize_config_dir(config_dir=str(REPO / "conf"), version_base=None):
-        cfg = compose("reproduce", overrides=[f"result={name}"], return_hydra_config=True)
-        HydraConfig.instance().set_config(cfg)  # plan() records the command line from it
-        try:
-            p = plan(cfg)
-        finally:
-            HydraConfig.instance().cfg = None
+    p, cfg = result_plan(name)
     r = cfg.result
     assert p.name == name == r.name and p.out == Path("docs/results") / name
     assert sorted(p.evolves) == sorted(r.get("gp_seeds", []))

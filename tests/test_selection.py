@@ -152,22 +152,13 @@ def test_validation_killed_by_sigkill_and_resumed_retrains_nothing(tmp_path):
 
 def test_committed_results_pin_the_search_choice():
     # the results this protocol did not re-run keep select.top_k=0, so their committed runs still regenerate
-    from _recipes import ROOT as REPO  # puts recipes/ on sys.path
-    from hydra import compose, initialize_config_dir
-    from hydra.core.hydra_config import HydraConfig
-    from reproduce import plan
+    from _recipes import ROOT as REPO
+    from _recipes import result_plan
 
-    names = sorted(p.stem for p in (REPO / "conf" / "result").glob("*.yaml"))
     evolves = 0
-    for name in names:
-        with initialize_config_dir(config_dir=str(REPO / "conf"), version_base=None):
-            cfg = compose("reproduce", overrides=[f"result={name}"], return_hydra_config=True)
-            HydraConfig.instance().set_config(cfg)
-            try:
-                p = plan(cfg)
-            finally:
-                HydraConfig.instance().cfg = None
+    for name in sorted(p.stem for p in (REPO / "conf" / "result").glob("*.yaml")):
+        p, _ = result_plan(name)
         configs = [*p.evolves.values(), *(c for seeds in p.ablation.values() for c in seeds.values())]
         assert all(c["select"]["top_k"] == 0 for c in configs), name
         evolves += len(configs)
-    assert evolves >= 30  # nine results of 3 GP seeds and two ablations of 2 x 5
+    assert evolves >= 30  # eight results of 3 GP seeds and two ablations of 2 modes x 5
