@@ -12,7 +12,7 @@ also F_post with the action ``clip(loc)`` (the deterministic action of an unsqua
 in place of ``tanh(loc)``. Records go to ``<out>/runs/<variant>/seed<seed>.json`` (a finished one is
 skipped, so a killed run resumes); ``<out>/summary.json`` and ``<out>/summary.md`` hold the table:
 per seed, mean, and the seed-level test against ``sb3`` (an exact two-sided permutation test of
-the difference of the per-seed F_post means, unpaired: :func:`seed_test`).
+the difference of the per-seed F_post means, unpaired: :func:`revolverl.analysis.stats.seed_permutation_test`).
 
 Variants (``--variants``, comma-separated; ``--list`` prints them):
 
@@ -25,7 +25,9 @@ Variants (``--variants``, comma-separated; ``--list`` prints them):
   actions clipped to the bounds by the env (stored unclipped, as SB3 and CleanRL do) and the greedy
   action its mean, by patching ``revolverl.rl.networks`` and ``TaskEnv._step`` in this process only.
 * ``*logstd<v>*``: EXPERIMENT: the policy's log-std starts at ``v`` (ours: 0).
-* ``ours_desync``: EXPERIMENT: the training's sub-envs start out of phase (:func:`desynchronised_starts`).
+* ``ours_in_phase``: all training sub-envs start together (``stagger_starts=False``, the learner before
+  the fix; the Swimmer diagnosis in ``docs/results/ppo_parity/README.md`` called it ``ours``, and the
+  fix's experiment, now the default, ``ours_desync``).
 
     python bench/bench_parity.py --task swimmer --frames 50000 --seeds 700-704 \
         --variants sb3,ours,ours_1env --out docs/results/ppo_parity/swimmer_50k
@@ -38,7 +40,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import itertools
 import json
 import math
 import os
@@ -50,6 +51,8 @@ from typing import Any
 
 import numpy as np
 import torch
+
+from revolverl.analysis.stats import seed_permutation_test
 
 # one variant: PPOConfig overrides and the experiment's patches (``dist``: tanh or normal; ``log_std``)
 VARIANTS: dict[str, dict[str, Any]] = {
@@ -66,7 +69,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "ours_logstd0.5": {"log_std": 0.5},
     "ours_normal_1env": {"dist": "normal", "algo": {"num_envs": 1}},
     "ours_normal_no_norm_no_anneal": {"dist": "normal", "algo": {"normalize_obs": False, "anneal_lr": False}},
-    "ours_desync": {"desync": True},
+    "ours_in_phase": {"algo": {"stagger_starts": False}},
     "ours_1env_no_norm": {"algo": {"num_envs": 1, "normalize_obs": False}},
     "ours_sb3like": {"dist": "normal", "algo": {"num_envs": 1, "normalize_obs": False, "anneal_lr": False}},
 }
@@ -91,31 +94,6 @@ class Record:
     post_fitness_sampled: list[float] = field(default_factory=list)
     post_fitness_clip: list[float] | None = None
     curve: list[list[float]] = field(default_factory=list)  # [frames, mean M of the episodes that ended]
-
-
-def seed_test(a: list[float], b: list[float]) -> float:
-    """Exact two-sided permutation p of ``mean(a) - mean(b)`` over per-seed values (unpaired).
-
-    Every split of the pooled seeds into groups of ``len(a)`` and ``len(b)`` is enumerated; the p is
-    the share of splits whose ``|difference of means|`` is at least the observed one (ties counted up
-    to 1e-12). With 5 seeds against 5 the smallest p is 2 / 252 = 0.0079; with 3 against 3, 0.1.
-
-    Examples:
-        >>> seed_test([1.0, 2.0, 3.0], [4.0, 5.0, 6.0])
-        0.1
-        >>> seed_test([1.0, 2.0], [1.0, 2.0])
-        1.0
-    """
-    x, y = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-    pooled, n = np.concatenate([x, y]), len(x)
-    observed = float(abs(x.mean() - y.mean()))
-    total, count, extreme = float(pooled.sum()), 0, 0
-    for idx in itertools.combinations(range(len(pooled)), n):
-        s = float(pooled[list(idx)].sum())
-        diff = abs(s / n - (total - s) / len(y))
-        count += 1
-        extreme += bool(diff >= observed - 1e-12 * max(1.0, observed))
-    return float(extreme / count)
 
 
 # --------------------------------------------------------------------------------------------- experiments
@@ -186,32 +164,6 @@ def log_std_start(value: float) -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def desynchronised_starts() -> Iterator[None]:
-    """EXPERIMENT, for training only: after a full reset, sub-env ``i`` of ``E`` starts at step ``i * limit // E``
-    of its time limit, so the first episodes end at different steps and the envs' episodes are out of phase
-    from then on (ours: all ``E`` start together, so one batch holds the same 128 steps of 16 episodes)."""
-    from revolverl.envs.task_env import TaskEnv
-
-    reset0 = TaskEnv._reset
-
-    def _reset(self, tensordict=None, **kwargs):
-        out = reset0(self, tensordict, **kwargs)
-        if (tensordict is None or "_reset" not in tensordict) and self.num_envs > 1:
-            offset = torch.arange(self.num_envs) * (self.limit // self.num_envs)
-            if hasattr(self, "_ep"):  # the TaskEnv after 856a55b keeps its counters in _ep
-                self._ep.elapsed = offset.to(self._ep.elapsed)
-            else:
-                self._elapsed = offset.to(self._elapsed)
-        return out
-
-    TaskEnv._reset = _reset
-    try:
-        yield
-    finally:
-        TaskEnv._reset = reset0
-
-
-@contextlib.contextmanager
 def clipped_loc_greedy() -> Iterator[None]:
     """For evaluation: a TanhNormal policy's greedy action ``clip(loc)`` (affinely to the bounds), not ``tanh(loc)``."""
     from torchrl.modules import TanhNormal
@@ -265,8 +217,7 @@ def train_ours(task_name: str, variant: dict[str, Any], seed: int, frames: int, 
             stack.enter_context(log_std_start(float(variant["log_std"])))
         t0 = time.perf_counter()
         # run_seed's two steps (the same calls), so that an experiment can patch the training alone
-        with desynchronised_starts() if variant.get("desync") else contextlib.nullcontext():
-            trained = train_learner(task, "original", cfg, seed=seed)
+        trained = train_learner(task, "original", cfg, seed=seed)
         record = score_seed(task, "original", cfg, seed, trained, "total", t0)  # F_post: greedy, as every result
         wall = time.perf_counter() - t0
         sampled = evaluate(task, "original", trained.model, episodes, seed=post_seed(seed), deterministic=False)
@@ -282,7 +233,7 @@ def train_ours(task_name: str, variant: dict[str, Any], seed: int, frames: int, 
         F_post_clip=None if clip is None else float(np.mean(clip)), final_std=std, wall_time=wall,
         settings={**{k: v for k, v in vars(cfg).items() if k != "hidden"}, "hidden": list(cfg.hidden),
                   "dist": "normal (experiment)" if normal else "tanh_normal",
-                  "log_std_init": float(variant.get("log_std", 0.0)), "desync": bool(variant.get("desync")),
+                  "log_std_init": float(variant.get("log_std", 0.0)),
                   **source()},
         post_fitness=[float(x) for x in record.episodes["fitness"]],
         post_fitness_sampled=[float(x) for x in sampled["fitness"]], post_fitness_clip=clip,
@@ -387,6 +338,10 @@ def summarize(out: Path, reference: str = "sb3", baseline: str = "ours") -> dict
     ref = [r["F_post"] for r in runs.get(reference, [])]
     base = [r["F_post"] for r in runs.get(baseline, [])]
     rows = {}
+
+    def p(post: list[float], other: list[float]) -> float:
+        return seed_permutation_test(post, other).pvalue
+
     for name in sorted(runs, key=lambda n: (n != reference, list(VARIANTS).index(n) if n in VARIANTS else 99, n)):
         recs = runs[name]
         post = [r["F_post"] for r in recs]
@@ -398,8 +353,8 @@ def summarize(out: Path, reference: str = "sb3", baseline: str = "ours") -> dict
         rows[name] = {
             "seeds": [r["seed"] for r in recs], "F_post": post, "F_post_mean": float(np.mean(post)),
             "F_post_sd": float(np.std(post, ddof=1)) if len(post) > 1 else math.nan,
-            "p_vs_" + reference: seed_test(post, ref) if ref and name != reference else None,
-            "p_vs_" + baseline: seed_test(post, base) if base and name not in (reference, baseline) else None,
+            "p_vs_" + reference: p(post, ref) if ref and name != reference else None,
+            "p_vs_" + baseline: p(post, base) if base and name not in (reference, baseline) else None,
             "F_post_sampled_mean": mean("F_post_sampled"), "F_post_clip_mean": mean("F_post_clip"),
             "F_post_clip": [r.get("F_post_clip") for r in recs], "F_train_mean": mean("F_train"),
             "final_std_mean": float(np.mean([np.mean(r["final_std"]) for r in recs if r.get("final_std")]))

@@ -6,7 +6,7 @@ No test here compiles anything: ``torch.compile`` is lazy, and :class:`PPOCore` 
 import os
 
 import pytest
-from _recipes import compose_config, result_plan
+from _recipes import compose_config
 
 from revolverl import tasks
 from revolverl.api.config import EvolveConfig, TrainConfig, load
@@ -97,11 +97,3 @@ def test_a_user_set_inductor_cache_dir_is_kept(monkeypatch, tmp_path):
     _core("hopper", PPOConfig(frames=2048, frames_per_batch=2048, compile=True))
     assert os.environ["TORCHINDUCTOR_CACHE_DIR"] == mine
     assert not (tmp_path / "xdg").exists()
-
-
-@pytest.mark.parametrize("name", ["hopper", "taxi"])
-def test_the_committed_results_train_eager(name):
-    # conf/result pins algo.compile=false in every PPO stage: the committed runs regenerate as they were made
-    p, _ = result_plan(name)
-    stages = [*p.evolves.values(), p.compare]
-    assert len(stages) == 4 and all(s["algo"]["compile"] is False for s in stages)

@@ -1,4 +1,4 @@
-"""bench/bench_parity.py: its seed-level test, its table, and the experiment's patches (fast: no training)."""
+"""bench/bench_parity.py: its table and the experiment's patches (fast: no training)."""
 
 from __future__ import annotations
 
@@ -7,31 +7,14 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 import torch
-from scipy import stats
 
 ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location("bench_parity", ROOT / "bench" / "bench_parity.py")
 parity = importlib.util.module_from_spec(_spec)
 sys.modules["bench_parity"] = parity  # its dataclass looks its module up
 _spec.loader.exec_module(parity)
-
-
-@pytest.mark.parametrize("n", [3, 5])
-def test_seed_test_is_scipys_exact_permutation_test(n):
-    rng = np.random.default_rng(n)
-    for _ in range(5):
-        a, b = rng.normal(0, 1, n), rng.normal(0.5, 1, n)
-        ref = stats.permutation_test(
-            (a, b), lambda x, y: np.mean(x) - np.mean(y), permutation_type="independent", n_resamples=np.inf
-        )
-        assert parity.seed_test(list(a), list(b)) == pytest.approx(ref.pvalue)
-
-
-def test_seed_test_smallest_p():
-    assert parity.seed_test([10.0] * 5, [0.0, 0.1, 0.2, 0.3, 0.4]) == pytest.approx(2 / 252)
 
 
 def test_summary_table(tmp_path):
@@ -89,20 +72,3 @@ def test_clipped_loc_greedy():
     with parity.clipped_loc_greedy():
         greedy = networks.action_dist(0, loc, scale, low, high).deterministic_sample
     assert torch.allclose(greedy, torch.tensor([[1.0, 2.0, -2.0]]))  # 2 * clip(loc, -1, 1)
-
-
-def test_desynchronised_starts():
-    from revolverl import tasks
-    from revolverl.envs.task_env import TaskEnv
-
-    def elapsed(env: TaskEnv) -> list[int]:
-        return (env._ep.elapsed if hasattr(env, "_ep") else env._elapsed).tolist()
-
-    task = tasks.get("swimmer")  # 1000 steps
-    with parity.desynchronised_starts():
-        env = TaskEnv(task, 4, seed=0)
-        env.reset()
-        assert elapsed(env) == [0, 250, 500, 750]
-    env = TaskEnv(task, 4, seed=0)
-    env.reset()
-    assert elapsed(env) == [0, 0, 0, 0]

@@ -362,3 +362,44 @@ def test_sample_draws_what_dist_sample_draws_and_compiles_to_the_same_draws():
     torch.testing.assert_close(acts[True][0], acts[False][0], rtol=0, atol=1e-6)
     torch.testing.assert_close(acts[True][1], acts[False][1], rtol=1e-5, atol=1e-5)
     assert not torch.equal(acts[False][0], got)  # seed 2 draws other actions: the match comes from the shared noise
+
+
+def test_staggered_starts_end_the_first_episodes_out_of_phase_and_evaluation_envs_together():
+    """A training env (stagger) truncates sub-env i's first episode at 1000 - 250 i steps, then runs whole
+    episodes (so the four stay out of phase); an evaluation env (make_env's default) ends all four at 1000."""
+    task = tasks.get("swimmer")
+    ends = {}
+    for stagger in (True, False):
+        env = make_env(task, "original", num_envs=4, seed=0, stagger=stagger).base_env
+        env.start()
+        action = torch.zeros(4, *env.action_spec.shape[1:])
+        steps = [[] for _ in range(4)]
+        for t in range(1, 2001):
+            out = env.advance(action)
+            assert not out.terminated.any()
+            for i in out.truncated.nonzero().flatten().tolist():
+                steps[i].append(t)
+            if out.truncated.any():
+                env.start(out.truncated)
+        ends[stagger] = steps
+        assert env.staggered.tolist() == ([False, True, True, True] if stagger else [False] * 4)
+    assert ends[True] == [[1000, 2000], [750, 1750], [500, 1500], [250, 1250]]
+    assert ends[False] == [[1000, 2000]] * 4
+
+
+@pytest.mark.parametrize("population", [False, True])
+def test_the_episodes_a_staggered_start_cut_short_are_left_out_of_f_train(population):
+    """Swimmer never terminates: of 4 sub-envs x 1280 steps, staggered, sub-env 0 ends a whole episode at
+    1000 and sub-env 3 its second at 1250 (250 + 1000); the cut ones (750, 500, 250 steps) are not
+    recorded. Unstaggered, all four end at 1000. The single run and a population learner agree."""
+    from revolverl.rl.population import train_population
+
+    task = tasks.get("swimmer")
+    counts = {}
+    for stagger in (True, False):
+        cfg = PPOConfig(frames=5 * 1024, frames_per_batch=1024, num_envs=4, epochs=1, stagger_starts=stagger)
+        res = train_population(task, ["original"], cfg, seeds=[3])[0] if population else train(task, "original", cfg)
+        counts[stagger] = len(res.train_fitness)
+        assert res.frames == 5 * 1024 and len(res.train_returns) == counts[stagger]
+        assert sum(1 for row in res.curve if not math.isnan(row[1])) == (2 if stagger else 1)  # batches 4 and 5
+    assert counts == {True: 2, False: 4}

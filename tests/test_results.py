@@ -255,3 +255,8 @@ def test_every_result_config_composes_into_its_plan(name: str):
             assert all(c["fitness"]["mode"] == mode for c in seeds.values())
     stages = (p.evolves, p.evolved_from, p.ablation, p.compare, p.dqn, p.sb3_dqn)
     assert any(s for s in stages), "a result evolves, compares programs or trains given rewards"
+    # every PPO stage pins the learner the committed runs were made with: eager, starts not staggered
+    trainings = [*p.evolves.values(), *(c for seeds in p.ablation.values() for c in seeds.values()), p.compare]
+    ppo = [c["algo"] for c in trainings if c and c["algo"]["name"] == "ppo"]
+    assert all(a["compile"] is False and a["stagger_starts"] is False for a in ppo)
+    assert len(ppo) >= len(p.evolves) + bool(p.compare)

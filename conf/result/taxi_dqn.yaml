@@ -18,7 +18,7 @@ evolved: best
 labels:
   "expr:-1.0": "-1 per step (the paper's evolved)"
 compare:
-  overrides: [seeds=5, eval_episodes=100, algo.frames=200000, algo.compile=false]
+  overrides: [seeds=5, eval_episodes=100, algo.frames=200000, algo.compile=false, algo.stagger_starts=false]
   rewards: [original, "expr:-1.0"]
 dqn:                       # our DQN with SB3's settings (they live in conf/algo/dqn_sb3.yaml)
   overrides: [algo=dqn_sb3, seeds=5, eval_episodes=100, algo.frames=200000]

@@ -52,6 +52,7 @@ def make_env(
     num_workers: int = 1,
     device: str | torch.device = "cpu",
     keep_features: bool = False,
+    stagger: bool = False,
 ) -> TransformedEnv:
     """The training/evaluation env of a task.
 
@@ -63,6 +64,8 @@ def make_env(
         num_workers: processes (a TorchRL ``ParallelEnv`` when > 1).
         device: device of the output tensors.
         keep_features: keep the named reward ``features`` in the output (dropped by default).
+        stagger: stagger the starts of all ``num_workers * num_envs`` sub-envs (training envs; see
+            :class:`TaskEnv`'s ``stagger``).
 
     Returns:
         A ``TransformedEnv`` of the task's :class:`TaskEnv` that writes ``reward`` (the chosen reward),
@@ -75,13 +78,16 @@ def make_env(
         features = None
     else:
         features = spec.program.used_features if spec.program is not None else []
+    period = num_workers * num_envs
     if num_workers > 1:
         # ParallelEnv refuses an empty ``features`` spec: workers then write one feature, which EvolvedReward drops
         worker_features = list(task.features)[:1] if features == [] else features
         factories = [
-            partial(TaskEnv, task, num_envs, seed + w * num_envs, "cpu", worker_features) for w in range(num_workers)
-        ]
+            partial(TaskEnv, task, num_envs, seed + w * num_envs, "cpu", worker_features,
+                    stagger=(w * num_envs, period) if stagger else None)
+            for w in range(num_workers)
+        ]  # fmt: skip
         base = ParallelEnv(num_workers, factories, device=device)
     else:
-        base = TaskEnv(task, num_envs, seed, device, features)
+        base = TaskEnv(task, num_envs, seed, device, features, stagger=(0, period) if stagger else None)
     return TransformedEnv(base, EvolvedReward(spec, task, keep_features))

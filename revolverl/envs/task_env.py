@@ -53,10 +53,29 @@ class _Episodes:
     """The running episodes' state, a plain object: an env is an ``nn.Module``, whose ``__setattr__``
     (with TorchRL's over it) cost ~5% of a native Taxi step when the step set attributes on the env."""
 
-    __slots__ = ("elapsed", "info", "stats")
+    __slots__ = ("cut", "elapsed", "info", "stats")
 
     def __init__(self, elapsed: torch.Tensor, stats: dict[str, torch.Tensor]):
         self.elapsed, self.stats, self.info = elapsed, stats, {}
+        self.cut: torch.Tensor | None = None  # where staggered episodes are truncated early, else the limit
+
+
+def stagger_cuts(num_envs: int, limit: int, offset: int = 0, period: int | None = None) -> torch.Tensor:
+    """The steps each sub-env's first episode runs when the starts are staggered: ``limit - phase``, int64 ``[E]``.
+
+    Sub-env ``i`` has phase ``((offset + i) % period) * limit // period`` (``period`` defaults to
+    ``num_envs``), so ``period`` sub-envs that start together end their first episodes evenly spread
+    over one time limit, and stay out of phase. Sub-env 0 (phase 0) runs a whole episode.
+
+    Examples:
+        >>> stagger_cuts(4, 1000).tolist(), stagger_cuts(4, 1000, period=2).tolist()
+        ([1000, 750, 500, 250], [1000, 500, 1000, 500])
+    """
+    period = num_envs if period is None else period
+    if period < 1:
+        raise ValueError(f"stagger period={period}: need at least 1")
+    phase = (torch.arange(num_envs) + offset) % period * limit // period
+    return limit - phase
 
 
 class TaskEnv(EnvBase):
@@ -70,6 +89,12 @@ class TaskEnv(EnvBase):
         features: the features to write (default: all of the task's); a reward program needs
             only the ones it reads.
         sim: the simulator to step (default: the one ``task.simulator`` names).
+        stagger: ``(offset, period)`` to stagger the starts, for training: every full reset cuts the
+            episodes it begins at :func:`stagger_cuts` ``(num_envs, limit, offset, period)`` steps
+            (truncated there), so the sub-envs' episodes are out of phase. Without it (None, for
+            evaluation), all sub-envs reset together and, on a task whose episodes run to the time
+            limit (Swimmer, HalfCheetah), end together forever: every batch then holds the same
+            stretch of all the episodes (``docs/results/ppo_parity/``).
 
     Attributes:
         sim: the simulator; its state may be set directly (tests do, to start from given states).
@@ -90,6 +115,7 @@ class TaskEnv(EnvBase):
         device: str | torch.device = "cpu",
         features: list[str] | None = None,
         sim: Simulator | None = None,
+        stagger: tuple[int, int] | None = None,
     ):
         if num_envs < 1:
             raise ValueError(f"num_envs={num_envs}: need at least 1")
@@ -100,6 +126,7 @@ class TaskEnv(EnvBase):
         if self.sim.device != self.device:
             raise ValueError(f"simulator on {self.sim.device}, env on {self.device}: they must be the same device")
         self.limit = task.max_episode_steps
+        self._cuts = None if stagger is None else stagger_cuts(num_envs, self.limit, *stagger).to(self.device)
         zero = torch.zeros(num_envs, dtype=torch.float64, device=self.device)
         self._has_penalty = task.has_penalty
         stats = {k: zero.clone() for k in (STATS if self._has_penalty else STATS[:2])}
@@ -135,6 +162,13 @@ class TaskEnv(EnvBase):
             self.action_spec = Bounded(low.expand(shape), high.expand(shape), shape=shape, dtype=torch.float32)
 
     @property
+    def staggered(self) -> torch.Tensor:
+        """The sub-envs whose first episode after a full reset is cut short, bool ``[E]`` (none unstaggered)."""
+        if self._cuts is None:
+            return torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
+        return self._cuts < self.limit
+
+    @property
     def elapsed(self) -> torch.Tensor:
         """The steps of each sub-env's running episode, int64 ``[E]`` (the time limit's count)."""
         return self._ep.elapsed
@@ -160,7 +194,10 @@ class TaskEnv(EnvBase):
         if mask is None:
             ep.elapsed = torch.zeros_like(ep.elapsed)
             ep.stats = {k: torch.zeros_like(v) for k, v in ep.stats.items()}
+            ep.cut = self._cuts
         else:
+            if ep.cut is not None:  # a new episode runs to the limit
+                ep.cut = ep.cut.masked_fill(mask, self.limit)
             ep.elapsed = ep.elapsed.masked_fill(mask, 0)
             ep.stats = {k: v.masked_fill(mask, 0.0) for k, v in ep.stats.items()}
         n, dev = self.num_envs, self.device
@@ -188,7 +225,7 @@ class TaskEnv(EnvBase):
         step = self.sim.step(action, elapsed)
         ep.info = step.info
         # gymnasium's TimeLimit: truncated once the limit is reached, terminated or not
-        truncated = elapsed >= self.limit
+        truncated = elapsed >= (self.limit if ep.cut is None else ep.cut)
         if step.truncated is not None:
             truncated = truncated | step.truncated
         mode, scale = self._metric

@@ -144,7 +144,8 @@ def _train(
     used = sorted({f for s in specs if s.program is not None for f in s.program.used_features})
     # a resumed population restarts its envs and draws on from a stream of its own
     stream = _combined_seed(seeds) if start == 0 else _combined_seed([*seeds, start])
-    env = TaskEnv(task, k * e, seeds[0] if start == 0 else stream % 2**31, dev, used)
+    stagger = (0, e) if cfg.stagger_starts else None  # each learner's e sub-envs, as a single run's
+    env = TaskEnv(task, k * e, seeds[0] if start == 0 else stream % 2**31, dev, used, stagger=stagger)
     acs = init_learners(task, env.action_spec[:e], cfg, seeds)
     for ac, ck in zip(acs, resume or [], strict=False):
         ac.load_state_dict(ck["model"])
@@ -161,6 +162,8 @@ def _train(
     stop = iterations if until is None else min(iterations, math.ceil(until / cfg.frames_per_batch))
     running = torch.zeros(k, e, dtype=torch.float64, device=dev)  # program return of each sub-env's episode
     obs = env.reset().get("observation")
+    for j, res in enumerate(results):  # the first episodes the reset cut short are not recorded
+        res.skip = env.staggered[j * e : (j + 1) * e].cpu().numpy()
     for it in range(start, stop):
         batch, obs = _rollout(env, core, obs, k, steps, used)
         # each learner's reward, from its own program on its own slice (one call per learner per batch)

@@ -15,6 +15,7 @@ from tensordict import TensorDictBase
 from torchrl.collectors import Collector
 
 from revolverl.envs.make import make_env
+from revolverl.envs.task_env import stagger_cuts
 from revolverl.envs.transforms import RewardSpec
 from revolverl.rl.core import PPOCore
 from revolverl.rl.networks import BatchedActorCritic, CollectorPolicy, make_actor_critic
@@ -35,6 +36,13 @@ class PPOConfig:
         frames_per_batch: frames collected per iteration, over all envs (the paper's: 2048).
         num_envs: sub-envs stepped together in one process (ours).
         num_workers: processes (TorchRL ``ParallelEnv``) when > 1 (ours).
+        stagger_starts: start the training sub-envs out of phase (ours: on): every full reset cuts
+            sub-env ``i`` of ``E``'s first episode to ``limit - i * limit // E`` steps, and those cut
+            episodes are left out of F_train and the curve. With all 16 starting together, a task
+            whose episodes run to the time limit keeps them in phase, and every batch holds one
+            stretch of 16 episodes: on Swimmer at 50k frames that gave F_post -0.13 m against SB3's
+            1.71 (staggered 1.73; ``docs/results/ppo_parity/``). Evaluation envs are never staggered;
+            the committed results from before it pin ``false``.
         epochs, minibatch_size: optimisation passes per batch and minibatch size (ours: 10, 64).
         lr, anneal_lr: Adam learning rate, linearly annealed to 0 when ``anneal_lr`` (ours: 3e-4, on).
         gamma, lmbda: discount and GAE lambda (ours: 0.99, 0.95).
@@ -68,6 +76,7 @@ class PPOConfig:
     frames_per_batch: int = 2048
     num_envs: int = 16
     num_workers: int = 1
+    stagger_starts: bool = True
     epochs: int = 10
     minibatch_size: int = 64
     lr: float = 3e-4
@@ -153,7 +162,9 @@ class PPOLearner:
         t0 = time.perf_counter()
         seed_run(cfg.threads, seed)
         self.cfg = cfg
-        self.env = make_env(task, reward, cfg.num_envs, seed, cfg.num_workers, cfg.device, keep_features)
+        self.env = make_env(
+            task, reward, cfg.num_envs, seed, cfg.num_workers, cfg.device, keep_features, cfg.stagger_starts
+        )
         self.ac = make_actor_critic(
             task.obs_dim,
             self.env.action_spec,
@@ -181,6 +192,9 @@ class PPOLearner:
         )
         self._batches = iter(self.collector)
         self.result = TrainResult(model=self.ac)
+        if cfg.stagger_starts:  # the collector's first reset cut these sub-envs' first episodes
+            cuts = stagger_cuts(cfg.num_workers * cfg.num_envs, task.max_episode_steps)
+            self.result.skip = (cuts < task.max_episode_steps).reshape(self.env.batch_size).numpy()
         self.reward_hook: Callable[[TensorDictBase], None] | None = None
         self._running_return: torch.Tensor | None = None  # per env, under the hook's reward
         self.result.wall_time = time.perf_counter() - t0

@@ -32,6 +32,9 @@ class TrainResult:
         curve: rows (frames, mean M, mean original return, mean trained-on return) per iteration.
         frames: frames collected; wall_time: seconds.
         model: the trained policy (an :class:`~revolverl.rl.networks.ActorCritic` for PPO).
+        skip: bool per sub-env (the batches' leading shape): its next finished episode is left out
+            of the record, frames still counted (a staggered start cut it short,
+            :class:`~revolverl.envs.task_env.TaskEnv`); cleared as each one ends. Not checkpointed.
 
     Examples:
         >>> import torch
@@ -49,6 +52,7 @@ class TrainResult:
     frames: int = 0
     wall_time: float = 0.0
     model: Any = None
+    skip: np.ndarray | None = field(default=None, repr=False)
 
     def add(
         self, done: torch.Tensor, fitness: torch.Tensor, original: torch.Tensor, ret: torch.Tensor, curve: bool = True
@@ -64,7 +68,12 @@ class TrainResult:
         """
         done = _host(done)
         self.frames += int(done.size)
-        ep = {k: _host(v)[done] for k, v in zip(EPISODE_KEYS, (fitness, original, ret), strict=True)}
+        keep = done
+        if self.skip is not None:  # each skipped sub-env's first end in this batch
+            first = done & (done.cumsum(-1) == 1) & self.skip[..., None]
+            self.skip = self.skip & ~done.any(-1)
+            keep = done & ~first
+        ep = {k: _host(v)[keep] for k, v in zip(EPISODE_KEYS, (fitness, original, ret), strict=True)}
         self.train_fitness += ep["fitness"].tolist()
         self.train_original_returns += ep["original_return"].tolist()
         self.train_returns += ep["return"].tolist()
