@@ -22,9 +22,9 @@ from revolverl.analysis import (
 )
 from revolverl.api.config import CompareConfig, load
 from revolverl.api.runs import make_backend, make_task, run_dir, save_config, tracker
-from revolverl.envs import parse_reward
 from revolverl.evaluation import EvalSpec, Evaluator, RunRecord, cache_key, comparison_seeds
-from revolverl.rl import PPOConfig, algo_dict
+from revolverl.evaluation.scoring import Baseline, resolve_reward
+from revolverl.rl import algo_dict
 from revolverl.runtime import RunLock, atomic_write_text, write_json
 from revolverl.tasks import Task
 
@@ -58,11 +58,7 @@ def reward_specs(rewards: list[str], task: Task) -> list[str]:
     for r in map(str, rewards):
         if r.startswith("file:"):
             r = "file:" + str(Path(r[len("file:") :]).expanduser().resolve())
-        if r not in baselines.BASELINES:
-            try:
-                parse_reward(r, task)  # raises a clear ValueError for a bad spec, expression or file
-            except ValueError as err:
-                raise ValueError(f"{err}; or a baseline: {list(baselines.BASELINES)}") from None
+        resolve_reward(r, task)  # raises a clear ValueError for a bad spec, expression or file
         out.append(r)
     duplicates = sorted({r for r in out if out.count(r) > 1})
     if duplicates:
@@ -79,11 +75,9 @@ def compare(
     rewards = reward_specs(list(cfg.rewards), task)
     out = run_dir(out, cfg.resume, JOURNAL, "compare run")
     settings = dict(cfg.baselines)
-    used = [r for r in rewards if r in baselines.BASELINES]
-    if used and not isinstance(cfg.algo, PPOConfig):
-        raise ValueError(f"the baselines {used} train with PPO; run them with algo=ppo")
-    for name in used:  # bad settings fail here, before any training
-        baselines.config(name, settings.get(name))
+    used = [r for r in rewards if isinstance(resolve_reward(r, task), Baseline)]
+    for name in used:  # a bad learner or bad settings fail here, before any training
+        baselines.check(name, cfg.algo, settings.get(name))
     seeds = comparison_seeds(cfg.seed, cfg.seeds)
     spec = EvalSpec(task=task.name, task_options=dict(cfg.env.options), task_object=task, algo=algo_dict(cfg.algo),
                     seeds=seeds, eval_episodes=cfg.eval_episodes,

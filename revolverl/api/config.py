@@ -19,12 +19,13 @@ from typing import Any, TypeVar
 
 from omegaconf import DictConfig, OmegaConf
 
+from revolverl import baselines
 from revolverl.analysis.stats import PERMUTATIONS
 from revolverl.evaluation import FITNESS_MODES, Fidelity
 from revolverl.evaluation.seeds import SEARCH, VALIDATION
 from revolverl.evaluation.spec import FITNESS_MODE, WORST_FITNESS
 from revolverl.gp.evolution import EvolutionConfig
-from revolverl.rl import PPOConfig, algo_config
+from revolverl.rl import ALGOS, PPOConfig, algo_config
 from revolverl.rl.algos import algo_name
 from revolverl.rl.curves import THRESHOLD
 from revolverl.runtime.backends import BACKENDS
@@ -339,16 +340,12 @@ def group_defaults() -> dict[tuple[str, str], dict[str, Any]]:
     ``("logger", "schema")``, ``("select", "schema")``, ``("baselines", "schema")``, and the top-level
     keys of each recipe, ``(None, "<recipe>_schema")``.
     """
-    from revolverl.rl import ALGOS
-
     out: dict[tuple[str, str], dict[str, Any]] = {}
     for name, learner in ALGOS.items():
         out[("algo", f"{name}_schema")] = {"name": name, **plain_data(learner.config())}
     for group, schema in (("gp", GPGroup), ("fitness", FitnessConfig), ("evaluator", EvaluatorConfig),
                           ("logger", LoggerConfig), ("select", SelectConfig)):  # fmt: skip
         out[(group, "schema")] = plain_data(schema())
-    from revolverl import baselines
-
     out[("baselines", "schema")] = baselines.defaults()
     groups = {"env", "algo", "gp", "fitness", "evaluator", "logger", "baselines", "select"}
     for recipe, schema in (("evolve", EvolveConfig), ("compare", CompareConfig), ("train", TrainConfig)):

@@ -23,7 +23,7 @@ BASELINES: Registry[str] = Registry("baseline")  # name -> the module holding it
 for _name in ("lisr", "eorp", "relara", "rosa"):
     BASELINES.register(_name, f"revolverl.baselines.{_name}")
 
-__all__ = ["BASELINES", "BaselineResult", "StepReward", "config", "defaults", "train"]
+__all__ = ["BASELINES", "BaselineResult", "StepReward", "check", "config", "defaults", "train"]
 
 
 def _module(name: str):
@@ -44,6 +44,17 @@ def defaults() -> dict[str, dict[str, Any]]:
     return {n: plain_data(_module(n).Config()) for n in BASELINES}
 
 
+def check(name: str, algo: Any, options: Mapping[str, Any] | None = None) -> Any:
+    """The settings of baseline ``name`` for a run with learner ``algo``, checked before any training.
+
+    Raises:
+        ValueError: unknown baseline, bad options, or a learner other than PPO (the baselines build on it).
+    """
+    if not isinstance(algo, PPOConfig):
+        raise ValueError(f"baseline {name!r} trains with PPO; got {type(algo).__name__}: run it with algo=ppo")
+    return config(name, options)
+
+
 def train(
     name: str, task: Task, algo: PPOConfig, seed: int = 0, options: Mapping[str, Any] | None = None
 ) -> BaselineResult:
@@ -52,6 +63,4 @@ def train(
     Raises:
         ValueError: unknown baseline, bad options, or a learner other than PPO.
     """
-    if not isinstance(algo, PPOConfig):
-        raise ValueError(f"baseline {name!r} trains with PPO; got algo={type(algo).__name__}")
-    return _module(name).train(task, algo, seed, config(name, options))
+    return _module(name).train(task, algo, seed, check(name, algo, options))

@@ -16,8 +16,10 @@ import traceback
 from typing import Any
 
 from revolverl.evaluation.records import EvalResult, RunRecord
+from revolverl.evaluation.scoring import run_seed, run_seed_until, score_seed
 from revolverl.evaluation.spec import EvalSpec
 from revolverl.gp.program import RewardProgram
+from revolverl.rl import algo_config, train_population, train_population_until
 from revolverl.runtime import progress as _progress
 
 
@@ -47,9 +49,6 @@ def evaluate_expression(
             or with ``resume``, the result carries the learners' ``checkpoints``.
         resume: the ``checkpoints`` of this program's previous rung, one per seed.
     """
-    from revolverl.evaluation.scoring import run_seed, run_seed_until
-    from revolverl.rl import algo_config
-
     t0 = time.perf_counter()
     _progress.activate(spec.progress)
     task = spec.make_task()
@@ -97,9 +96,6 @@ def evaluate_batch(
             or with ``resume``, each result carries its learners' ``checkpoints``.
         resume: per program, the ``checkpoints`` of its previous rung (one per seed).
     """
-    from revolverl.evaluation.scoring import score_seed
-    from revolverl.rl import algo_config, train_population, train_population_until
-
     t0 = time.perf_counter()
     _progress.activate(spec.progress)  # the population trainer reports its frames (all learners)
     task = spec.make_task()
@@ -146,19 +142,13 @@ def evaluate_run(spec: EvalSpec, reward: str, seed: int) -> EvalResult:
     The job of a comparison and of the original reward's reference beside a search; its
     result's ``fitness`` is the run's F_total under ``spec.mode``, its ``seed`` the one seed.
     """
-    from revolverl import baselines
-    from revolverl.envs import parse_reward
-    from revolverl.evaluation.scoring import run_seed
-    from revolverl.rl import algo_config
-
     t0 = time.perf_counter()
     _progress.activate(spec.progress)
     out = EvalResult(key=reward, expression=reward, fitness=spec.worst, seed=seed)
     try:
         task = spec.make_task()
         cfg = algo_config(spec.algo)
-        parsed = reward if reward in baselines.BASELINES else parse_reward(reward, task)
-        res, _ = run_seed(task, parsed, cfg, seed, spec.mode, _progress.callback(), eval_episodes=spec.eval_episodes,
+        res, _ = run_seed(task, reward, cfg, seed, spec.mode, _progress.callback(), eval_episodes=spec.eval_episodes,
                           baselines=spec.baselines)  # fmt: skip
         res.reward = reward
         out.fitness = _mean_fitness([_add_seed(out, res, spec.detail)])

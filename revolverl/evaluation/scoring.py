@@ -16,11 +16,14 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from revolverl.envs import RewardSpec
+from revolverl.baselines import BASELINES
+from revolverl.baselines import train as train_baseline
+from revolverl.envs import RewardSpec, parse_reward
 from revolverl.evaluation.records import RunRecord
 from revolverl.evaluation.seeds import post_seed
 from revolverl.gp.program import RewardProgram
@@ -30,6 +33,41 @@ from revolverl.tasks import Task
 FITNESS_MODES = ("total", "post", "train")
 
 Reward = RewardSpec | RewardProgram | str
+
+
+@dataclass(frozen=True)
+class Baseline:
+    """A baseline method named where a reward goes (``rewards=[original, lisr]``): it learns its own reward."""
+
+    name: str
+
+
+def resolve_reward(reward: Reward, task: Task) -> RewardSpec | Baseline:
+    """What ``reward`` names, checked: a baseline (:data:`revolverl.baselines.BASELINES`) or a reward spec.
+
+    The one place that tells the two apart: a comparison's check before training, the jobs and
+    :func:`run_seed` all call it.
+
+    Raises:
+        ValueError: ``reward`` is neither (the spec's error, and the baselines accepted).
+
+    Examples:
+        >>> from revolverl import tasks
+        >>> task = tasks.get("taxi")
+        >>> resolve_reward("lisr", task), resolve_reward("original", task).kind
+        (Baseline(name='lisr'), 'original')
+        >>> resolve_reward("lsir", task)
+        Traceback (most recent call last):
+        ...
+        ValueError: unknown reward spec 'lsir'; accepted: original, no_penalty, expr:<prefix expression>, \
+file:<reward json>; or a baseline: ['eorp', 'lisr', 'relara', 'rosa']
+    """
+    if isinstance(reward, str) and reward in BASELINES:
+        return Baseline(reward)
+    try:
+        return parse_reward(reward, task)
+    except ValueError as err:
+        raise ValueError(f"{err}; or a baseline: {BASELINES.names()}") from None
 
 
 def combine(f_train: float, f_post: float, mode: str = "total") -> float:
@@ -132,17 +170,16 @@ def run_seed(
         >>> record.post_episodes, record.frames
         (2, 512)
     """
-    from revolverl import baselines as _baselines
-
     t0 = time.perf_counter()
-    if isinstance(reward, str) and reward in _baselines.BASELINES:
-        result = _baselines.train(reward, task, cfg, seed, (baselines or {}).get(reward))
+    resolved = resolve_reward(reward, task)
+    if isinstance(resolved, Baseline):
+        result = train_baseline(resolved.name, task, cfg, seed, (baselines or {}).get(resolved.name))
         record = score_seed(task, result.reward, cfg, seed, result.trained, mode, t0, eval_episodes=eval_episodes,
                             step_reward=result.step_reward, search_frames=result.search_frames, info=result.info,
-                            label=reward)  # fmt: skip
+                            label=resolved.name)  # fmt: skip
         return record, result.trained
-    trained = train_learner(task, reward, cfg, seed=seed, progress=progress)
-    return score_seed(task, reward, cfg, seed, trained, mode, t0, eval_episodes=eval_episodes), trained
+    trained = train_learner(task, resolved, cfg, seed=seed, progress=progress)
+    return score_seed(task, resolved, cfg, seed, trained, mode, t0, eval_episodes=eval_episodes), trained
 
 
 def run_seed_until(

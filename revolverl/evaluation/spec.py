@@ -6,6 +6,8 @@ import json
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from revolverl import tasks
+
 FIDELITIES = ("full", "halving")
 RUN_ONLY = ("threads", "device", "compile")  # learner keys that say how a training runs, not what it trains
 FITNESS_MODE = "total"  # the default fitness mode: F_train + F_post (the paper's); ``fitness.mode`` reads it
@@ -108,6 +110,4 @@ class EvalSpec:
         """The :class:`~revolverl.tasks.Task` of the evaluations (what every job trains on)."""
         if self.task_object is not None:
             return self.task_object
-        from revolverl import tasks
-
         return tasks.get(self.task, **self.task_options)

@@ -11,6 +11,7 @@ from dataclasses import asdict
 from typing import Any, NamedTuple
 
 from revolverl.rl import dqn, ppo
+from revolverl.runtime.config import structured
 from revolverl.runtime.registry import Registry
 
 AlgoConfig = ppo.PPOConfig | dqn.DQNConfig
@@ -36,8 +37,6 @@ def algo_config(data: Mapping[str, Any]) -> AlgoConfig:
     Raises:
         ValueError: unknown algorithm, unknown keys, wrong types or invalid values (named in the message).
     """
-    from revolverl.runtime.config import structured
-
     data = dict(data)
     name = data.pop("name", "ppo")
     return structured(ALGOS.get(name).config, data, "algo")

@@ -29,6 +29,7 @@ from revolverl.envs.transforms import RewardSpec
 from revolverl.rl.networks import ACTIVATIONS
 from revolverl.rl.norm import DenseObservation
 from revolverl.rl.record import TrainResult, seed_run
+from revolverl.runtime.devices import check_device
 from revolverl.tasks.base import Task
 
 CURVE_FRAMES = 2048  # frames per learning-curve row (PPO's default batch)
@@ -103,8 +104,6 @@ class DQNConfig:
             raise ValueError(f"algo.loss_function={self.loss_function!r}; accepted: ['l1', 'l2', 'smooth_l1']")
         if self.eval_episodes < 0:
             raise ValueError(f"algo.eval_episodes={self.eval_episodes!r} is invalid: must be >= 0")
-        from revolverl.runtime.devices import check_device
-
         check_device(self.device)
 
     def check_task(self, task: Task) -> None:

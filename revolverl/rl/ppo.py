@@ -20,6 +20,7 @@ from revolverl.envs.transforms import RewardSpec
 from revolverl.rl.core import PPOCore
 from revolverl.rl.networks import BatchedActorCritic, CollectorPolicy, make_actor_critic
 from revolverl.rl.record import TrainResult, episode_returns, seed_run
+from revolverl.runtime.devices import check_device
 from revolverl.tasks.base import Task
 
 
@@ -119,8 +120,6 @@ class PPOConfig:
             raise ValueError(
                 f"algo.{k}={getattr(self, k)!r} is invalid: must be positive (minibatch <= frames_per_batch)"
             )
-        from revolverl.runtime.devices import check_device
-
         check_device(self.device)
         if self.frames_per_batch % (self.num_envs * self.num_workers):
             raise ValueError(

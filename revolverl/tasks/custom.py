@@ -33,6 +33,8 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from revolverl.gp.program import RewardProgram
+from revolverl.runtime.config import structured
 from revolverl.tasks.base import METRIC_MODES, Metric, StepBatch, Task
 
 METRIC_KINDS = ("expression", "success", "original_return")
@@ -177,8 +179,6 @@ class ConfigTask(Task):
     def _run(self, key: str, expression: str, b: StepBatch) -> np.ndarray:
         # the spec's program `key` on a transition batch; parsed once per process (a worker's copy
         # parses its own)
-        from revolverl.gp.program import RewardProgram
-
         programs = self.__dict__.setdefault("_programs", {})
         if key not in programs:
             programs[key] = RewardProgram.from_string(expression, self.features)
@@ -267,9 +267,6 @@ def from_spec(name: str, spec: TaskSpec | Mapping[str, Any], **options: Any) -> 
         ...
         ValueError: env.task.observations=['x'] names 1 features, but the observation of ... has 2 values (Box ...)
     """
-    from revolverl.gp.program import RewardProgram
-    from revolverl.runtime.config import structured
-
     if not isinstance(spec, TaskSpec):
         spec = structured(TaskSpec, spec, "env.task")
     import_module(spec.module)
