@@ -31,9 +31,9 @@ def test_compile_takes_auto_true_and_false(value, mode):
 
 
 def test_a_bad_compile_value_is_one_error_naming_it_and_the_accepted_ones():
-    with pytest.raises(ValueError, match=r"^algo.compile='always' is invalid: accepted: auto, true, false$"):
+    with pytest.raises(ValueError, match=r"^algo.compile='always' is invalid: must be auto, true or false$"):
         PPOConfig(compile="always")
-    with pytest.raises(ValueError, match=r"algo.compile='maybe' is invalid: accepted: auto, true, false"):
+    with pytest.raises(ValueError, match=r"algo.compile='maybe' is invalid: must be auto, true or false"):
         load(TrainConfig, {"env": {"name": "mock"}, "algo": {"compile": "maybe"}})
     # the command line's true/false arrive as booleans, auto as a string
     assert load(TrainConfig, {"env": {"name": "mock"}, "algo": {"compile": False}}).algo.compile is False

@@ -13,6 +13,7 @@ from revolverl.analysis.gp_plots import plot_generations, plot_tree_sizes
 from revolverl.analysis.summary import table2
 from revolverl.evaluation.records import read_journal
 from revolverl.gp.program import RewardProgram
+from revolverl.runtime.config import check_value
 from revolverl.runtime.files import atomic_write_text
 
 
@@ -82,8 +83,7 @@ def evolve_report(run: str | Path, out: str | Path | None = None, top: int = 10)
     """
     run = Path(run).expanduser()
     out = Path(out).expanduser() if out else run
-    if top < 1:
-        raise ValueError(f"top={top} is invalid: must be an integer >= 1")
+    check_value(top >= 1, "top", top, "an integer >= 1")
     rows, fame, journal = _load(run)
     out.mkdir(parents=True, exist_ok=True)
     task = fame.get("task", "?")

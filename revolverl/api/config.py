@@ -29,7 +29,7 @@ from revolverl.rl import ALGOS, PPOConfig, algo_config
 from revolverl.rl.algos import algo_name
 from revolverl.rl.curves import THRESHOLD
 from revolverl.runtime.backends import BACKENDS
-from revolverl.runtime.config import plain_data, structured
+from revolverl.runtime.config import check_value, check_values, plain_data, structured
 from revolverl.runtime.tracking import MODES
 from revolverl.tasks.custom import TaskSpec
 
@@ -94,8 +94,7 @@ class FitnessConfig:
     def __post_init__(self):
         if self.mode not in FITNESS_MODES:
             raise ValueError(f"fitness.mode={self.mode!r}; accepted: {list(FITNESS_MODES)}")
-        if not 1 <= self.seeds <= SEARCH:
-            raise ValueError(f"fitness.seeds={self.seeds} is invalid: must be an integer in [1, {SEARCH}]")
+        check_value(1 <= self.seeds <= SEARCH, "fitness.seeds", self.seeds, f"an integer in [1, {SEARCH}]")
 
 
 SELECT_METRICS = ("post", "fitness")
@@ -130,12 +129,11 @@ class SelectConfig:
     metric: str = "post"
 
     def __post_init__(self):
-        if self.top_k < 0:
-            raise ValueError(f"select.top_k={self.top_k} is invalid: must be an integer >= 0 (0: no validation)")
-        if not 1 <= self.seeds <= VALIDATION:
-            raise ValueError(f"select.seeds={self.seeds} is invalid: must be an integer in [1, {VALIDATION}]")
-        if self.frames is not None and self.frames < 1:
-            raise ValueError(f"select.frames={self.frames} is invalid: must be an integer >= 1, or null (algo.frames)")
+        check_values("select", self, {
+            "top_k": (self.top_k >= 0, "an integer >= 0 (0: no validation)"),
+            "seeds": (1 <= self.seeds <= VALIDATION, f"an integer in [1, {VALIDATION}]"),
+            "frames": (self.frames is None or self.frames >= 1, "an integer >= 1, or null (algo.frames)"),
+        })  # fmt: skip
         if self.metric not in SELECT_METRICS:
             raise ValueError(f"select.metric={self.metric!r}; accepted: {list(SELECT_METRICS)}")
 
@@ -167,8 +165,8 @@ class EvaluatorConfig:
         if isinstance(self.batch, str) and self.batch.strip().isdigit():
             self.batch = int(self.batch)
         whole = isinstance(self.batch, int) and not isinstance(self.batch, bool)
-        if not (self.batch == "auto" or (whole and self.batch >= 1)):
-            raise ValueError(f"evaluator.batch={self.batch!r} is invalid: must be auto or an integer >= 1")
+        check_value(self.batch == "auto" or (whole and self.batch >= 1), "evaluator.batch", self.batch,
+                    "auto or an integer >= 1")  # fmt: skip
 
     def learners(self, algo: Any) -> int:
         """Learners per evaluation job for ``algo``: ``batch``, or what ``auto`` resolves to.
@@ -270,11 +268,12 @@ class CompareConfig:
     resume: str | None = None
 
     def __post_init__(self):
-        for key, low in (("seeds", 1), ("eval_episodes", 2), ("permutations", 1)):
-            if getattr(self, key) < low:
-                raise ValueError(f"{key}={getattr(self, key)} is invalid: must be an integer >= {low}")
-        if not 0.0 < self.threshold <= 1.0:
-            raise ValueError(f"threshold={self.threshold} is invalid: must be in (0, 1]")
+        check_values("", self, {
+            "seeds": (self.seeds >= 1, "an integer >= 1"),
+            "eval_episodes": (self.eval_episodes >= 2, "an integer >= 2"),
+            "permutations": (self.permutations >= 1, "an integer >= 1"),
+            "threshold": (0.0 < self.threshold <= 1.0, "in (0, 1]"),
+        })  # fmt: skip
 
 
 @dataclass

@@ -53,6 +53,7 @@ from revolverl.envs.transforms import RewardSpec
 from revolverl.gp.program import RewardProgram
 from revolverl.rl.curves import THRESHOLD, final_performance, frames_to_threshold, moving_average
 from revolverl.rl.ppo import PPOConfig, PPOLearner
+from revolverl.runtime.config import check_value
 from revolverl.tasks.base import Task
 
 log = logging.getLogger(__name__)
@@ -100,33 +101,32 @@ class Config:
     select: str = "behaviour"
 
     def __post_init__(self):
-        if self.features is not None:
-            if isinstance(self.features, str) or not all(isinstance(f, str) for f in self.features):
-                _bad("features", self.features, "a list of feature names, or null for all")
-            self.features = list(self.features)
+        feats = self.features
+        ok = feats is None or (not isinstance(feats, str) and all(isinstance(f, str) for f in feats))
+        _check(ok, "features", feats, "a list of feature names, or null for all")
+        self.features = None if feats is None else list(feats)
         for key, low in (("population", 1), ("offspring", 1), ("smooth", 1), ("generations", 0)):
-            if not _is_int(getattr(self, key)) or getattr(self, key) < low:
-                _bad(key, getattr(self, key), f"an integer >= {low}")
-        if not _is_int(self.scale_frames) or self.scale_frames < 0 or (self.normalize and self.scale_frames == 0):
-            _bad("scale_frames", self.scale_frames, "an integer >= 0 (> 0 with normalize)")
+            _check(_is_int(getattr(self, key)) and getattr(self, key) >= low, key, getattr(self, key),
+                   f"an integer >= {low}")  # fmt: skip
+        n = self.scale_frames
+        _check(_is_int(n) and n >= 0 and not (self.normalize and n == 0), "scale_frames", n,
+               "an integer >= 0 (> 0 with normalize)")  # fmt: skip
         for key in ("original", "bias", "normalize"):
-            if not isinstance(getattr(self, key), bool):
-                _bad(key, getattr(self, key), "true or false")
-        if not _is_num(self.sigma) or not 0 < self.sigma < math.inf:
-            _bad("sigma", self.sigma, "a positive number")
-        if not _is_num(self.candidate_frames) or not 0 < self.candidate_frames < math.inf:
-            _bad("candidate_frames", self.candidate_frames, "a fraction of algo.frames in (0, 1] or frames > 1")
+            _check(isinstance(getattr(self, key), bool), key, getattr(self, key), "true or false")
+        _check(_is_num(self.sigma) and 0 < self.sigma < math.inf, "sigma", self.sigma, "a positive number")
+        n = self.candidate_frames
+        _check(_is_num(n) and 0 < n < math.inf, "candidate_frames", n,
+               "a fraction of algo.frames in (0, 1] or frames > 1")  # fmt: skip
         for key in ("window", "time_fraction"):
-            if not _is_num(getattr(self, key)) or not 0 < getattr(self, key) <= 1:
-                _bad(key, getattr(self, key), "a fraction in (0, 1]")
-        if self.select not in SELECT:
-            _bad("select", self.select, f"one of {list(SELECT)}")
-        if not self.original and not self.bias and self.features == []:
-            _bad("features", self.features, "at least one component (features, bias or original)")
+            v = getattr(self, key)
+            _check(_is_num(v) and 0 < v <= 1, key, v, "a fraction in (0, 1]")
+        _check(self.select in SELECT, "select", self.select, f"one of {list(SELECT)}")
+        _check(self.original or self.bias or self.features != [], "features", self.features,
+               "at least one component (features, bias or original)")  # fmt: skip
 
 
-def _bad(key: str, value: Any, accepted: str) -> None:
-    raise ValueError(f"baselines.eorp.{key}={value!r} is invalid; accepted: {accepted}")
+def _check(ok: bool, key: str, value: Any, must: str) -> None:
+    check_value(ok, f"baselines.eorp.{key}", value, must)
 
 
 def _is_int(v: Any) -> bool:
@@ -237,8 +237,7 @@ def _space(task: Task, algo: PPOConfig, seed: int, cfg: Config) -> tuple[RewardS
     """The components and their scales; returns (space, frames used, the original reward's RMS)."""
     names = list(task.features) if cfg.features is None else cfg.features
     unknown = [n for n in names if n not in task.features]
-    if unknown:
-        _bad("features", cfg.features, f"names among {sorted(task.features)} (unknown: {unknown})")
+    _check(not unknown, "features", cfg.features, f"names among {sorted(task.features)} (unknown: {unknown})")
     names = names + [BIAS] * cfg.bias
     tail = [ORIGINAL] * cfg.original  # the original reward keeps its own scale
     if not cfg.normalize:
@@ -357,8 +356,7 @@ def train(task: Task, algo: PPOConfig, seed: int, cfg: Config) -> BaselineResult
     """
     n = cfg.candidate_frames
     cand_frames = round(n * algo.frames) if n <= 1 else round(n)
-    if cand_frames > algo.frames:
-        _bad("candidate_frames", cfg.candidate_frames, f"at most algo.frames={algo.frames}")
+    _check(cand_frames <= algo.frames, "candidate_frames", cfg.candidate_frames, f"at most algo.frames={algo.frames}")
     cand_algo = dataclasses.replace(algo, frames=max(cand_frames, 1), eval_episodes=0)
     space, frames_used, ref = _space(task, algo, seed, cfg)
     # DEAP's cma samples from numpy's global RNG, which every PPO run reseeds: draw each generation's seed here

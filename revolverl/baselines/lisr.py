@@ -63,6 +63,7 @@ from revolverl.gp.primitives import make_pset
 from revolverl.gp.program import RewardProgram
 from revolverl.rl.ppo import PPOConfig, PPOLearner
 from revolverl.rl.record import TrainResult
+from revolverl.runtime.config import check_value
 from revolverl.tasks.base import Task
 
 FEATURE_SETS = ("observation", "all")
@@ -135,9 +136,8 @@ class Config:
             ("features", lambda: self.features in FEATURE_SETS, f"one of {list(FEATURE_SETS)}"),
             ("inherit_policy", lambda: isinstance(self.inherit_policy, bool), "true or false"),
         ]
-        for name, ok, accepted in checks:
-            if not ok():
-                raise ValueError(f"baselines.lisr.{name}={getattr(self, name)!r} is invalid: must be {accepted}")
+        for name, ok, accepted in checks:  # lazily: a rule may assume the fields before it are good
+            check_value(ok(), f"baselines.lisr.{name}", getattr(self, name), accepted)
         self.const_range = tuple(float(x) for x in self.const_range)
 
 

@@ -64,6 +64,7 @@ from revolverl.rl.core import PPOCore
 from revolverl.rl.networks import ActorCritic, BatchedActorCritic, make_actor_critic
 from revolverl.rl.norm import dense_observation
 from revolverl.rl.ppo import PPOConfig, PPOLearner
+from revolverl.runtime.config import check_value, check_values
 from revolverl.tasks.base import Task
 
 NAME = "relara"
@@ -108,9 +109,7 @@ class Config:
             checks = self._checks()
         except TypeError as e:  # e.g. a string where a number belongs
             raise ValueError(f"baselines.{NAME}: a setting has the wrong type ({e})") from None
-        for key, (ok, accepted) in checks.items():
-            if not ok:
-                raise ValueError(f"baselines.{NAME}.{key}={getattr(self, key)!r} is invalid; accepted: {accepted}")
+        check_values(f"baselines.{NAME}", self, checks)
 
     def _checks(self) -> dict[str, tuple[bool, str]]:
         return {
@@ -136,11 +135,9 @@ class Config:
         Raises:
             ValueError: ``minibatch_size`` larger than ``algo.frames_per_batch`` (one batch is one RA update).
         """
-        if self.minibatch_size is not None and self.minibatch_size > algo.frames_per_batch:
-            raise ValueError(
-                f"baselines.{NAME}.minibatch_size={self.minibatch_size} is invalid; accepted: at most "
-                f"algo.frames_per_batch={algo.frames_per_batch}"
-            )
+        size = self.minibatch_size
+        check_value(size is None or size <= algo.frames_per_batch, f"baselines.{NAME}.minibatch_size", size,
+                    f"at most algo.frames_per_batch={algo.frames_per_batch}")  # fmt: skip
         keys = ("gamma", "lmbda", "epochs", "minibatch_size", "clip_epsilon", "entropy_coeff", "anneal_lr")
         overrides = {k: getattr(self, k) for k in keys if getattr(self, k) is not None}
         return dataclasses.replace(algo, lr=self.lr, hidden=self.hidden, activation=self.activation, **overrides)

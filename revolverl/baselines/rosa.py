@@ -69,6 +69,7 @@ from revolverl.rl.core import PPOCore
 from revolverl.rl.networks import BatchedActorCritic, make_actor_critic
 from revolverl.rl.norm import RunningNorm, dense_observation
 from revolverl.rl.ppo import PPOConfig, PPOLearner
+from revolverl.runtime.config import check_values
 from revolverl.tasks.base import Task
 
 NAME = "rosa"
@@ -128,9 +129,7 @@ class Config:
                 "null or a number >= 0",
             ),
         }
-        for key, (ok, accepted) in checks.items():
-            if not ok:
-                raise ValueError(f"baselines.{NAME}.{key}={getattr(self, key)!r} is invalid; accepted: {accepted}")
+        check_values(f"baselines.{NAME}", self, checks)
         self.num_shaping_actions, self.rnd_embedding = int(self.num_shaping_actions), int(self.rnd_embedding)
 
     def ppo(self, algo: PPOConfig) -> PPOConfig:

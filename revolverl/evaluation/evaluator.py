@@ -34,6 +34,7 @@ from revolverl.evaluation.records import EvalResult, RunRecord, cache_key, read_
 from revolverl.evaluation.spec import EvalSpec
 from revolverl.gp.program import RewardProgram
 from revolverl.runtime.backends import Backend, JobFailed
+from revolverl.runtime.config import check_value
 from revolverl.runtime.files import write_json
 from revolverl.runtime.journal import append_jsonl
 
@@ -80,8 +81,7 @@ class Evaluator:
         batch: int = 1,
         run_fn: Callable[[EvalSpec, str, int], EvalResult] = evaluate_run,
     ):
-        if batch < 1:
-            raise ValueError(f"evaluator.batch={batch!r} is invalid: must be an integer >= 1")
+        check_value(batch >= 1, "evaluator.batch", batch, "an integer >= 1")
         self.spec, self.evaluate_fn, self.run_fn, self.batch = spec, evaluate_fn, run_fn, batch
         self.backend = backend if isinstance(backend, Backend) else Backend(backend, workers, address)
         self.journal = Path(journal) if journal is not None else None

@@ -22,6 +22,8 @@ Examples:
 
 from __future__ import annotations
 
+from revolverl.runtime.config import check_value
+
 BLOCK = 1000  # seeds per top-level seed
 HALF = BLOCK // 2  # the most seeds a comparison may ask for
 SEARCH = 250  # the most seeds a search may ask for (fitness.seeds)
@@ -30,10 +32,8 @@ POST_OFFSET = 10_000  # F_post's evaluation episodes run on env seeds POST_OFFSE
 
 
 def _check(seed: int, n: int, what: str, most: int) -> None:
-    if not isinstance(seed, int) or seed < 0:
-        raise ValueError(f"seed={seed!r} is invalid: must be an integer >= 0")
-    if not 1 <= n <= most:
-        raise ValueError(f"{what}={n!r} is invalid: must be an integer in [1, {most}]")
+    check_value(isinstance(seed, int) and seed >= 0, "seed", seed, "an integer >= 0")
+    check_value(1 <= n <= most, what, n, f"an integer in [1, {most}]")
 
 
 def search_seeds(seed: int, n: int) -> list[int]:

@@ -7,6 +7,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from revolverl import tasks
+from revolverl.runtime.config import check_values
 
 FIDELITIES = ("full", "halving")
 RUN_ONLY = ("threads", "device", "compile")  # learner keys that say how a training runs, not what it trains
@@ -38,10 +39,8 @@ class Fidelity:
     def __post_init__(self):
         if self.kind not in FIDELITIES:
             raise ValueError(f"gp.fidelity.kind={self.kind!r}; accepted: {list(FIDELITIES)}")
-        if self.eta < 2:
-            raise ValueError(f"gp.fidelity.eta={self.eta!r} is invalid: must be an integer >= 2")
-        if self.rungs < 1:
-            raise ValueError(f"gp.fidelity.rungs={self.rungs!r} is invalid: must be an integer >= 1")
+        check_values("gp.fidelity", self, {"eta": (self.eta >= 2, "an integer >= 2"),
+                                           "rungs": (self.rungs >= 1, "an integer >= 1")})  # fmt: skip
 
     @property
     def fractions(self) -> list[float]:

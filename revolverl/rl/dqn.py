@@ -29,6 +29,7 @@ from revolverl.envs.transforms import RewardSpec
 from revolverl.rl.networks import ACTIVATIONS
 from revolverl.rl.norm import DenseObservation
 from revolverl.rl.record import TrainResult, seed_run
+from revolverl.runtime.config import check_values
 from revolverl.runtime.devices import check_device
 from revolverl.tasks.base import Task
 
@@ -86,14 +87,10 @@ class DQNConfig:
     def __post_init__(self):
         self.hidden = tuple(self.hidden)
         positive = ("frames", "num_envs", "frames_per_batch", "updates_per_batch", "buffer_size", "batch_size")
-        for k in (*positive, "target_update"):
-            if getattr(self, k) <= 0:
-                raise ValueError(f"algo.{k}={getattr(self, k)!r} is invalid: must be positive")
-        for k in ("lr", "gamma"):
-            if not getattr(self, k) > 0:
-                raise ValueError(f"algo.{k}={getattr(self, k)!r} is invalid: must be positive")
-        if not 0.0 < self.exploration_fraction <= 1.0:
-            raise ValueError(f"algo.exploration_fraction={self.exploration_fraction!r} is invalid: must be in (0, 1]")
+        check_values("algo", self, {
+            **{k: (getattr(self, k) > 0, "positive") for k in (*positive, "target_update", "lr", "gamma")},
+            "exploration_fraction": (0.0 < self.exploration_fraction <= 1.0, "in (0, 1]"),
+        })  # fmt: skip
         if self.frames_per_batch % self.num_envs:
             raise ValueError(
                 f"algo.frames_per_batch={self.frames_per_batch} must be a multiple of num_envs={self.num_envs}"
@@ -102,8 +99,7 @@ class DQNConfig:
             raise ValueError(f"algo.activation={self.activation!r}; accepted: {sorted(ACTIVATIONS)}")
         if self.loss_function not in ("l2", "l1", "smooth_l1"):
             raise ValueError(f"algo.loss_function={self.loss_function!r}; accepted: ['l1', 'l2', 'smooth_l1']")
-        if self.eval_episodes < 0:
-            raise ValueError(f"algo.eval_episodes={self.eval_episodes!r} is invalid: must be >= 0")
+        check_values("algo", self, {"eval_episodes": (self.eval_episodes >= 0, ">= 0")})
         check_device(self.device)
 
     def check_task(self, task: Task) -> None:

@@ -20,6 +20,7 @@ from revolverl.envs.transforms import RewardSpec
 from revolverl.rl.core import PPOCore
 from revolverl.rl.networks import BatchedActorCritic, CollectorPolicy, make_actor_critic
 from revolverl.rl.record import TrainResult, episode_returns, seed_run
+from revolverl.runtime.config import check_value, check_values
 from revolverl.runtime.devices import check_device
 from revolverl.tasks.base import Task
 
@@ -70,7 +71,7 @@ class PPOConfig:
         >>> PPOConfig(compile="sometimes")
         Traceback (most recent call last):
         ...
-        ValueError: algo.compile='sometimes' is invalid: accepted: auto, true, false
+        ValueError: algo.compile='sometimes' is invalid: must be auto, true or false
     """
 
     frames: int = 1_000_000
@@ -102,24 +103,14 @@ class PPOConfig:
         modes = {"auto": "auto", "true": True, "false": False}
         if isinstance(self.compile, str) and self.compile.lower() in modes:  # YAML and the CLI give true/false
             self.compile = modes[self.compile.lower()]
-        if not isinstance(self.compile, bool) and self.compile != "auto":
-            raise ValueError(f"algo.compile={self.compile!r} is invalid: accepted: auto, true, false")
-        checks = {
-            "frames": self.frames > 0,
-            "frames_per_batch": self.frames_per_batch > 0,
-            "num_envs": self.num_envs > 0,
-            "num_workers": self.num_workers > 0,
-            "epochs": self.epochs > 0,
-            "minibatch_size": 0 < self.minibatch_size <= self.frames_per_batch,
-            "lr": self.lr > 0,
-            "eval_episodes": self.eval_episodes >= 0,
-        }
-        bad = [k for k, ok in checks.items() if not ok]
-        if bad:
-            k = bad[0]
-            raise ValueError(
-                f"algo.{k}={getattr(self, k)!r} is invalid: must be positive (minibatch <= frames_per_batch)"
-            )
+        check_value(isinstance(self.compile, bool) or self.compile == "auto", "algo.compile", self.compile,
+                    "auto, true or false")  # fmt: skip
+        positive = ("frames", "frames_per_batch", "num_envs", "num_workers", "epochs", "lr")
+        check_values("algo", self, {
+            **{k: (getattr(self, k) > 0, "positive") for k in positive},
+            "minibatch_size": (0 < self.minibatch_size <= self.frames_per_batch, "positive and <= frames_per_batch"),
+            "eval_episodes": (self.eval_episodes >= 0, ">= 0"),
+        })  # fmt: skip
         check_device(self.device)
         if self.frames_per_batch % (self.num_envs * self.num_workers):
             raise ValueError(

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from multiprocessing.connection import wait
 from typing import Any
 
+from revolverl.runtime.config import check_value
 from revolverl.runtime.registry import Registry
 from revolverl.runtime.workers import WORKER_ENV
 
@@ -143,12 +144,9 @@ class Backend:
         timeout: float | None = None,
     ):
         BACKENDS.get(kind)  # an unknown kind: one error listing the accepted ones
-        if workers is not None and workers < 1:
-            raise ValueError(f"evaluator.workers={workers!r} is invalid: must be >= 1 (or null: one per core)")
-        if retries < 0:
-            raise ValueError(f"evaluator.retries={retries!r} is invalid: must be >= 0")
-        if timeout is not None and not timeout > 0:
-            raise ValueError(f"evaluator.timeout={timeout!r} is invalid: must be > 0 seconds (or null: no limit)")
+        check_value(workers is None or workers >= 1, "evaluator.workers", workers, ">= 1 (or null: one per core)")
+        check_value(retries >= 0, "evaluator.retries", retries, ">= 0")
+        check_value(timeout is None or timeout > 0, "evaluator.timeout", timeout, "> 0 seconds (or null: no limit)")
         self.kind, self.address, self.retries, self.timeout = kind, address, retries, timeout
         self.workers = workers or os.cpu_count() or 1
         self._idle: list[_Worker] = []

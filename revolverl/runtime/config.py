@@ -153,6 +153,35 @@ def structured(cls: type[C], data: Mapping[str, Any] | None, prefix: str) -> C:
     return _tuples(obj)
 
 
+def check_value(ok: bool, key: str, value: Any, must: str) -> None:
+    """The one error of a bad setting value, unless ``ok``: ``<key>=<value> is invalid: must be <must>``.
+
+    Examples:
+        >>> check_value(3 >= 1, "evaluator.batch", 3, "an integer >= 1")
+        >>> check_value(0 >= 1, "evaluator.batch", 0, "an integer >= 1")
+        Traceback (most recent call last):
+        ...
+        ValueError: evaluator.batch=0 is invalid: must be an integer >= 1
+    """
+    if not ok:
+        raise ValueError(f"{key}={value!r} is invalid: must be {must}")
+
+
+def check_values(prefix: str, obj: Any, rules: Mapping[str, tuple[bool, str]]) -> None:
+    """:func:`check_value` of each ``field: (ok, must)`` of the settings ``obj``, in order; the first bad one raises.
+
+    Examples:
+        >>> from types import SimpleNamespace
+        >>> cfg = SimpleNamespace(lr=3e-4, gamma=1.5)
+        >>> check_values("algo", cfg, {"lr": (cfg.lr > 0, "positive"), "gamma": (0 < cfg.gamma <= 1, "in (0, 1]")})
+        Traceback (most recent call last):
+        ...
+        ValueError: algo.gamma=1.5 is invalid: must be in (0, 1]
+    """
+    for key, (ok, must) in rules.items():
+        check_value(ok, f"{prefix}.{key}" if prefix else key, getattr(obj, key), must)
+
+
 def plain_data(obj: Any) -> Any:
     """``obj`` as plain data: dataclasses as dicts of their fields and tuples as lists, at every depth
     (what :func:`structured` reads back; journals, ``config.yaml`` and the ``conf/`` defaults).

@@ -34,7 +34,7 @@ import numpy as np
 import torch
 
 from revolverl.gp.program import RewardProgram
-from revolverl.runtime.config import structured
+from revolverl.runtime.config import check_value, structured
 from revolverl.tasks.base import METRIC_MODES, Metric, StepBatch, Task
 
 METRIC_KINDS = ("expression", "success", "original_return")
@@ -103,8 +103,8 @@ class TaskSpec:
     def __post_init__(self):
         if not self.gym_id:
             raise ValueError("env.task.gym_id is missing: the gymnasium id of the env, e.g. gym_id: MyEnv-v0")
-        if self.max_episode_steps is not None and self.max_episode_steps < 1:
-            raise ValueError(f"env.task.max_episode_steps={self.max_episode_steps} is invalid: must be >= 1")
+        steps = self.max_episode_steps
+        check_value(steps is None or steps >= 1, "env.task.max_episode_steps", steps, ">= 1")
 
 
 @dataclass
