@@ -19,7 +19,8 @@ Variants (``--variants``, comma-separated; ``--list`` prints them):
 * ``sb3``: SB3's ``PPO("MlpPolicy", env)`` with its defaults (1 env, n_steps 2048, minibatch 64, 10
   epochs, lr 3e-4 constant, gamma 0.99, lambda 0.95, clip 0.2, no observation normalisation, an
   unsquashed Normal, log-std 0, clipped actions, greedy = the clipped mean), trained on the task's
-  gymnasium env through :func:`revolverl.api.sb3.make_env` (its reward is the env's own).
+  gymnasium env through :func:`revolverl.rl.sb3.gym_env` (its reward is the env's own); evaluated through
+  :class:`revolverl.rl.sb3.SB3Policy`.
 * ``ours``: ``PPOConfig()``'s defaults; the others change one setting of it (or several, named).
 * ``*normal*``: EXPERIMENT, not a library option: the policy is an unsquashed Normal with the
   actions clipped to the bounds by the env (stored unclipped, as SB3 and CleanRL do) and the greedy
@@ -241,41 +242,15 @@ def train_ours(task_name: str, variant: dict[str, Any], seed: int, frames: int, 
     )  # fmt: skip
 
 
-class SB3Policy:
-    """An SB3 model as the ``model`` :func:`revolverl.rl.evaluate` takes: greedy under DETERMINISTIC,
-    sampled under RANDOM, through ``model.predict`` (which clips a Box action to the bounds)."""
-
-    def __init__(self, model: Any):
-        self.model = model
-
-    def collector_policy(self):
-        from tensordict.nn import InteractionType, TensorDictModuleBase
-        from tensordict.nn.probabilistic import interaction_type
-
-        model = self.model
-
-        class Act(TensorDictModuleBase):
-            in_keys, out_keys = ["observation"], ["action"]
-
-            def forward(self, td):
-                obs = td.get("observation")
-                deterministic = interaction_type() != InteractionType.RANDOM
-                action, _ = model.predict(obs.cpu().numpy(), deterministic=deterministic)
-                td.set("action", torch.as_tensor(action, dtype=torch.float32).reshape(*obs.shape[:-1], -1))
-                return td
-
-        return Act()
-
-
 def train_sb3(task_name: str, seed: int, frames: int, episodes: int, threads: int = 1) -> Record:
     """SB3's PPO with its defaults on the task's original reward, scored by RevolveRL's evaluation."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
 
     from revolverl import tasks
-    from revolverl.api.sb3 import make_env
     from revolverl.evaluation.seeds import post_seed
     from revolverl.rl import evaluate
+    from revolverl.rl.sb3 import SB3Policy, gym_env
 
     torch.set_num_threads(threads)
     task = tasks.get(task_name)
@@ -289,7 +264,7 @@ def train_sb3(task_name: str, seed: int, frames: int, episodes: int, threads: in
             return True
 
     t0 = time.perf_counter()
-    model = PPO("MlpPolicy", make_env(task_name, "original"), seed=seed, device="cpu", verbose=0)
+    model = PPO("MlpPolicy", gym_env(task, "original"), seed=seed, device="cpu", verbose=0)
     model.learn(total_timesteps=frames, callback=Episodes())
     wall = time.perf_counter() - t0
     policy = SB3Policy(model)

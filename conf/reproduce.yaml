@@ -9,8 +9,8 @@ work: outputs/reproduce/${result.name}   # the stages' full run folders (journal
 progress: true
 extra:               # appended to every stage of its kind (a smaller budget, a quick smoke test)
   evolve: []         # evolve overrides, e.g. "extra.evolve=['gp.pop=4','gp.generations=1']"
-  compare: []        # compare and dqn overrides, e.g. "extra.compare=['seeds=2','algo.frames=4096']"
-  sb3_dqn: {frames: null, seeds: null, eval_episodes: null}   # set: replace result.sb3_dqn's (e.g. extra.sb3_dqn.frames=2000)
+  compare: []        # every comparison's overrides (compare, dqn, sb3_dqn), e.g. "extra.compare=['seeds=2','algo.frames=4096']"
+  sb3_dqn: {frames: null, seeds: null, eval_episodes: null}   # set: SB3's DQN alone, after extra.compare (e.g. extra.sb3_dqn.frames=2000)
 
 hydra:
   run:

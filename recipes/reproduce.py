@@ -5,9 +5,10 @@
         "extra.evolve=['gp.pop=4','gp.generations=1','algo.frames=4096']" "extra.compare=['seeds=2']"
 
 ``conf/result/<name>.yaml`` lists the stages as overrides of ``recipes/evolve.py`` and
-``recipes/compare.py``; each is composed here like those recipes' configs, run by
-``revolverl.api.reproduce.reproduce`` in ``work`` (resumable), and its small text files go to
-``out`` (default ``docs/results/<name>/``) with ``tables.md``, ``tables.json`` and the PNGs.
+``recipes/compare.py`` (``compare``, ``dqn``, ``sb3_dqn``: PPO, our DQN, SB3's DQN); each is composed
+here like those recipes' configs, run by ``revolverl.api.reproduce.reproduce`` in ``work``
+(resumable), and its small text files go to ``out`` (default ``docs/results/<name>/``) with
+``tables.md``, ``tables.json`` and the PNGs.
 """
 
 from pathlib import Path
@@ -19,6 +20,8 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 from revolverl.api.reproduce import ResultPlan, reproduce
+
+SB3_EXTRA = {"frames": "algo.frames", "seeds": "seeds", "eval_episodes": "eval_episodes"}  # extra.sb3_dqn's keys
 
 
 def stage(recipe: str, overrides: list[str], **top) -> dict:
@@ -46,16 +49,12 @@ def plan(cfg: DictConfig) -> ResultPlan:
         evolved_from=Path(cfg.out).parent / r.evolved_from if r.get("evolved_from") else None,
     )
     p.evolves = {int(s): stage("config", [*evolve, f"seed={s}"]) for s in r.get("gp_seeds", [])}
-    for name in ("compare", "dqn"):
+    for name in ("compare", "dqn", "sb3_dqn"):
         if r.get(name):
             over = [*env, *r[name].overrides, *extra.compare]
+            if name == "sb3_dqn":  # extra.sb3_dqn.<key>: SB3's DQN alone, after extra.compare
+                over += [f"{SB3_EXTRA[k]}={v}" for k, v in extra.sb3_dqn.items() if v is not None]
             setattr(p, name, stage("compare", over, rewards=list(r[name].rewards)))
-    if r.get("sb3_dqn"):
-        p.sb3_dqn = (
-            OmegaConf.to_container(r.sb3_dqn, resolve=True)
-            | {"env": {"name": r.env}}
-            | {k: v for k, v in extra.sb3_dqn.items() if v is not None}
-        )
     if r.get("ablation"):
         a = r.ablation
         base = [*env, *a.evolve, *extra.evolve]

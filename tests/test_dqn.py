@@ -20,7 +20,7 @@ def test_algo_config_round_trip_and_errors():
     for cfg in (PPOConfig(frames=4096, hidden=(32,)), DQNConfig(frames=1000, double_dqn=True)):
         assert algo_config(algo_dict(cfg)) == cfg
     assert isinstance(algo_config({"frames": 10}), PPOConfig)  # no name: PPO (older journals)
-    with pytest.raises(ValueError, match=r"unknown algo 'sac'; accepted: \['dqn', 'ppo'\]"):
+    with pytest.raises(ValueError, match=r"unknown algo 'sac'; accepted: \['dqn', 'ppo', 'sb3_dqn'\]"):
         algo_config({"name": "sac"})
     with pytest.raises(ValueError, match=r"unknown key algo.epochs; accepted: \[.activation., .batch_size."):
         algo_config({"name": "dqn", "epochs": 3})

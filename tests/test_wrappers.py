@@ -84,50 +84,127 @@ def test_gymnasium_and_sb3_env_checkers_pass(name):
     assert isinstance(reward, float)
 
 
-def test_sb3_dqn_comparison_records_resumes_and_runs_on_one_thread(tmp_path):
+def _sb3_dqn(**overrides):
+    from revolverl.rl import algo_config
+
+    return algo_config({"name": "sb3_dqn", "settings": {"learning_starts": 50}, **overrides})
+
+
+def test_sb3_dqn_trains_through_the_registry_and_is_scored_by_score_seed():
+    """algo=sb3_dqn: SB3's DQN on Taxi through the wrapper, its record score_seed's; the adapter acts greedily."""
+    import time
+
     import torch
+    from torchrl.envs import ExplorationType, set_exploration_type
 
-    from revolverl.analysis.book import comparison_runs
-    from revolverl.api.sb3 import sb3_compare
-    from revolverl.evaluation import comparison_seeds
+    from revolverl.envs import make_env
+    from revolverl.evaluation.scoring import run_seed, score_seed
 
-    config = {"env": {"name": "taxi"}, "rewards": ["original", "expr:-1.0"], "seeds": 2, "frames": 300,
-              "eval_episodes": 2, "settings": {"learning_starts": 50}, "workers": 1}  # fmt: skip
+    task, cfg = tasks.get("taxi"), _sb3_dqn(frames=600, eval_episodes=3)
     threads = torch.get_num_threads()
     try:
         torch.set_num_threads(2)
-        runs = sb3_compare(config, tmp_path, progress=False)
-        assert torch.get_num_threads() == 1
+        record, trained = run_seed(task, "expr:-1.0", cfg, seed=500)
+        assert torch.get_num_threads() == 1  # algo.threads
     finally:
         torch.set_num_threads(threads)
-    seeds = comparison_seeds(0, 2)  # fresh seeds, disjoint from an evolve's
+    assert record.frames == trained.frames == 600 and record.post_episodes == 3
+    # training episodes: M of each at its end, one curve row each (frames, M, original return, return)
+    assert record.train_episodes == len(record.train_fitness) == len(record.curve) >= 3
+    assert [row[1] for row in record.curve] == record.train_fitness and record.curve[-1][0] <= 600
+    assert all(row[3] == row[1] - 200.0 for row in record.curve)  # -1 per step: return = -length = M - 200
+    assert record.F_train == np.mean(record.train_fitness) and np.isfinite(record.original_return_train)
+    assert record.F_total == record.F_train + record.F_post
+    assert all(ret == m - 200.0 for m, ret in zip(record.episodes["fitness"], record.episodes["return"], strict=True))
+    post = score_seed(task, "expr:-1.0", cfg, 500, trained, "post", time.perf_counter())  # fitness.mode is honoured
+    assert post.F_total == post.F_post == record.F_post
+    # the adapter: greedy under DETERMINISTIC is SB3's predict(deterministic=True) on the same observations
+    env, model = make_env(task, "original", num_envs=8, seed=3), trained.model.model
+    policy, td = trained.model.collector_policy(), env.reset()
+    for _ in range(20):
+        with set_exploration_type(ExplorationType.DETERMINISTIC):
+            action = policy(td.clone())["action"]
+        expected, _ = model.predict(td["observation"].squeeze(-1).numpy(), deterministic=True)
+        assert action.dtype == torch.int64 and action.shape == (8,) and action.tolist() == expected.tolist()
+        td = env.step_and_maybe_reset(td.set("action", torch.randint(6, (8,))))[1]  # other states
+    env.close()
+
+
+def test_sb3_dqn_with_no_finished_training_episode_scores_f_post(tmp_path):
+    # 100 frames: no Taxi episode (200 steps) ends; F_train is NaN, F_total F_post (score_seed's rule)
+    import revolverl
+
+    config = {"env": {"name": "taxi"}, "algo": {"name": "sb3_dqn", "frames": 100}, "reward": "original"}
+    outcome = revolverl.train(config, out=tmp_path, progress=False)
+    r = outcome.record
+    assert r.train_episodes == 0 and r.train_fitness == [] and r.curve == [] and np.isnan(r.F_train)
+    assert r.F_total == r.F_post and np.isfinite(r.F_total) and r.post_episodes == 10  # algo.eval_episodes
+    assert (tmp_path / "policy.pt").is_file()  # the SB3 policy's parameters
+
+
+def test_sb3_dqn_compares_into_the_folder_the_results_book_reads(tmp_path):
+    import revolverl
+    from revolverl.analysis.book import comparison_runs
+    from revolverl.evaluation import comparison_seeds
+
+    config = {"env": {"name": "taxi"}, "algo": {"name": "sb3_dqn", "frames": 200, "settings": {"learning_starts": 50}},
+              "rewards": ["original", "expr:-1.0"], "seeds": 2, "eval_episodes": 2, "permutations": 10,
+              "evaluator": {"backend": "serial"}, "logger": {"mode": "disabled"}}  # fmt: skip
+    revolverl.compare(config, out=tmp_path, progress=False)
+    cfg, runs = comparison_runs(tmp_path)
+    assert cfg["algo"]["name"] == "sb3_dqn" and cfg["algo"]["frames"] == 200
+    seeds = comparison_seeds(0, 2)
     assert sorted((r.reward, r.seed) for r in runs) == sorted((k, s) for k in config["rewards"] for s in seeds)
-    for r in runs:
-        assert r.frames == 300 and r.post_episodes == 2 and len(r.episodes["fitness"]) == 2
-        assert 0.0 <= r.F_post <= 200.0  # Taxi's M: steps left when delivered, else 0
-    minus_one = [r for r in runs if r.reward == "expr:-1.0"]
-    # -1 per step: an evaluation episode's return is minus its length, and M = 200 - length
-    assert all(
-        ret == m - 200.0 for r in minus_one for m, ret in zip(*map(r.episodes.get, ("fitness", "return")), strict=True)
-    )
-    cfg, records = comparison_runs(tmp_path)  # the compare-folder format the results book reads
-    assert cfg["algo"]["threads"] == 1 and len(records) == 4
-    before = (tmp_path / "runs.jsonl").read_text(), (tmp_path / "config.yaml").read_text()
-    again = sb3_compare(config, tmp_path, progress=False)  # resumed: every training is in the journal
-    assert ((tmp_path / "runs.jsonl").read_text(), (tmp_path / "config.yaml").read_text()) == before
-    assert sorted(r.F_post for r in again) == sorted(r.F_post for r in runs)
-    # other settings on the same folder would mix two budgets in one journal: refused, nothing overwritten
-    with pytest.raises(ValueError, match=re.escape("trained with other settings (algo.frames: 300 -> 400)")):
-        sb3_compare({**config, "frames": 400}, tmp_path, progress=False)
-    with pytest.raises(ValueError, match="'threads' is not a DQN argument"):
-        sb3_compare({**config, "settings": {"threads": 2}}, tmp_path, progress=False)
-    with pytest.raises(ValueError, match=re.escape("sb3_dqn workers=0 is invalid: must be an integer >= 1")):
-        sb3_compare({**config, "workers": 0}, tmp_path, progress=False)
-    assert ((tmp_path / "runs.jsonl").read_text(), (tmp_path / "config.yaml").read_text()) == before
-    # a third seed, in 2 worker processes (the default: one per core): the two seeds journaled are kept
-    more = sb3_compare({**config, "seeds": 3, "workers": 2}, tmp_path, progress=False)
-    assert (tmp_path / "runs.jsonl").read_text().startswith(before[0]) and len(more) == 6
-    assert sorted(r.F_post for r in more if r.seed in seeds) == sorted(r.F_post for r in runs)
+    assert all(r.error is None and r.frames == 200 and r.post_episodes == 2 and np.isfinite(r.F_total) for r in runs)
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        ({"frames": 0}, "algo.frames=0 is invalid: must be positive"),
+        ({"learning_rate": -1.0}, "algo.learning_rate=-1.0 is invalid: must be positive"),
+        ({"exploration_fraction": 1.5}, "algo.exploration_fraction=1.5 is invalid: must be in (0, 1]"),
+        ({"eval_episodes": -1}, "algo.eval_episodes=-1 is invalid: must be >= 0"),
+        ({"device": "tpu"}, "algo.device='tpu' is not a device of this machine"),
+        ({"settings": {"threads": 2}}, "algo.settings.threads is not an argument of SB3's DQN left to settings; "
+                                       "accepted: ['batch_size', 'buffer_size'"),
+        ({"settings": {"learning_rate": 1e-3}}, "algo.settings.learning_rate is not an argument"),
+        ({"settings": {"seed": 1}}, "algo.settings.seed is not an argument"),
+        ({"lr": 1e-3}, "unknown key algo.lr; accepted: ['device', 'eval_episodes', 'exploration_fraction'"),
+    ],
+)  # fmt: skip
+def test_sb3_dqn_refuses_bad_settings(overrides, message):
+    with pytest.raises(ValueError, match=re.escape(message)):
+        _sb3_dqn(**overrides)
+
+
+def test_sb3_dqn_refuses_tasks_and_rewards_it_cannot_train():
+    from revolverl.envs import RewardSpec
+    from revolverl.rl.sb3 import gym_env
+
+    cfg = _sb3_dqn()
+    with pytest.raises(ValueError, match="algo=sb3_dqn needs discrete actions; env 'hopper'"):
+        cfg.check_task(tasks.get("hopper"))
+    with pytest.raises(ValueError, match="algo=sb3_dqn needs a Box or Discrete observation space; env 'blackjack'"):
+        cfg.check_task(tasks.get("blackjack"))
+    cfg.check_task(tasks.get("cartpole"))
+    with pytest.raises(ValueError, match="algo=sb3_dqn cannot train on reward 'no_penalty'; accepted: original"):
+        gym_env(tasks.get("taxi"), RewardSpec("no_penalty"))
+
+
+def test_taxi_dqn_plans_sb3_dqn_as_a_compare_stage():
+    from _recipes import result_plan
+
+    from revolverl.api.config import CompareConfig, load
+    from revolverl.rl import SB3DQNConfig
+
+    p, _ = result_plan("taxi_dqn")  # the committed result's budget
+    s = p.sb3_dqn
+    assert (s["algo"]["name"], s["algo"]["frames"], s["seeds"], s["eval_episodes"]) == ("sb3_dqn", 100_000, 5, 100)
+    assert s["rewards"] == ["original", "expr:-1.0"] and s["env"]["name"] == "taxi"
+    assert isinstance(load(CompareConfig, s).algo, SB3DQNConfig)
+    p, _ = result_plan("taxi_dqn", ["extra.sb3_dqn.frames=1500", "extra.compare=['seeds=2']"])
+    assert (p.sb3_dqn["algo"]["frames"], p.sb3_dqn["seeds"], p.dqn["algo"]["frames"]) == (1500, 2, 200_000)
 
 
 @pytest.mark.parametrize(

@@ -23,9 +23,6 @@ compare:
 dqn:                       # our DQN with SB3's settings (they live in conf/algo/dqn_sb3.yaml)
   overrides: [algo=dqn_sb3, seeds=5, eval_episodes=100, algo.frames=200000]
   rewards: [original, "expr:-1.0"]
-sb3_dqn:                   # stable-baselines3's DQN through EvolvedRewardWrapper (revolverl.api.sb3)
-  frames: 100000
-  seeds: 5
-  eval_episodes: 100
+sb3_dqn:                   # stable-baselines3's DQN through EvolvedRewardWrapper (conf/algo/sb3_dqn.yaml)
+  overrides: [algo=sb3_dqn, seeds=5, eval_episodes=100, algo.frames=100000]
   rewards: [original, "expr:-1.0"]
-  settings: {}             # over SB3_DQN (lr 1e-4, target_update_interval 10k, exploration_fraction 0.1)

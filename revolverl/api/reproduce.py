@@ -10,7 +10,8 @@ and figures. Stages:
    advantage over the original reward, or by its search fitness where a seed has no validation:
    :func:`best_seed`) joins every comparison as ``expr:<its expression>`` (``evolved: all``: every seed's);
 2. ``compare`` (PPO), ``dqn`` (our DQN) and ``sb3_dqn`` (stable-baselines3's DQN through
-   :class:`~revolverl.envs.EvolvedRewardWrapper`): the rewards on the comparison seeds;
+   :class:`~revolverl.envs.wrapper.EvolvedRewardWrapper`, ``algo=sb3_dqn``): the rewards on the
+   comparison seeds, each a :func:`revolverl.compare`;
 3. ``ablation``: evolves per fitness mode and GP seed (the F_train ablation).
 """
 
@@ -29,7 +30,7 @@ from typing import Any
 from omegaconf import OmegaConf
 
 from revolverl.analysis.aggregate import aggregate_book
-from revolverl.analysis.book import JOURNAL, result_figures, table2_book, write_tables
+from revolverl.analysis.book import COMPARISONS, JOURNAL, result_figures, table2_book, write_tables
 from revolverl.api.compare import compare
 from revolverl.api.evolve import CHECKPOINTS, evolve
 from revolverl.runtime.files import atomic_write_text, write_json
@@ -55,9 +56,9 @@ class ResultPlan:
         work: where the stages run (their full journals).
         meta: what ``result.yaml`` records (command, budgets, ablation level, ...).
         evolves: GP seed -> the evolve config (``revolverl.evolve``'s).
-        compare, dqn: ``revolverl.compare`` configs (their ``rewards`` get the evolved programs), or None.
-        sb3_dqn: ``{"rewards", "seeds", "eval_episodes", "seed", "settings", ...}`` for
-            :func:`revolverl.api.sb3.sb3_compare`, or None.
+        compare, dqn, sb3_dqn: ``revolverl.compare`` configs (their ``rewards`` get the evolved programs),
+            or None: PPO, our DQN, stable-baselines3's DQN
+            (:data:`revolverl.analysis.book.COMPARISONS`).
         ablation: fitness mode -> GP seed -> the evolve config.
         evolved: ``best`` (the best program over GP seeds) or ``all`` (each seed's) in the comparisons.
         labels: short names of fixed rewards (``expr:-1.0`` -> ``-1 per step``).
@@ -170,17 +171,11 @@ def reproduce(plan: ResultPlan, progress: bool = True) -> list[Path]:
     evolved = {f"expr:{b['expression']}": _label(s, b, plan.evolved) for s, b in chosen.items()}
     labels = {**plan.labels, **evolved}
     write_json(out / "labels.json", labels)
-    for name in ("compare", "dqn"):
+    for name in COMPARISONS:
         cfg = getattr(plan, name)
         if cfg is not None:
             cfg = {**cfg, "rewards": _with_evolved(cfg.get("rewards", ["original"]), evolved)}
             _compare_stage(cfg, plan.work / name, out / name, progress)
-    if plan.sb3_dqn is not None:
-        from revolverl.api.sb3 import sb3_compare
-
-        cfg = {**plan.sb3_dqn, "rewards": _with_evolved(plan.sb3_dqn.get("rewards", ["original"]), evolved)}
-        sb3_compare(cfg, plan.work / "sb3_dqn", progress)
-        _copy_comparison(plan.work / "sb3_dqn", out / "sb3_dqn")
     for mode, seeds in sorted(plan.ablation.items()):
         for s, c in sorted(seeds.items()):
             _evolve_stage(c, plan.work / "ablation" / mode / f"seed{s}", out / "ablation" / mode / f"seed{s}", progress)

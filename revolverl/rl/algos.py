@@ -1,4 +1,4 @@
-"""The policy learners by name (``algo=ppo|dqn``): one registry and configs from plain data.
+"""The policy learners by name (``algo=ppo|dqn|sb3_dqn``): one registry and configs from plain data.
 
 Each config class says what it supports (``check_task``), as BenchMARL's configs do, so
 no caller checks the task itself; this module imports the learners, and they do not import it.
@@ -7,14 +7,13 @@ no caller checks the task itself; this module imports the learners, and they do 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import asdict
 from typing import Any, NamedTuple
 
-from revolverl.rl import dqn, ppo
-from revolverl.runtime.config import structured
+from revolverl.rl import dqn, ppo, sb3
+from revolverl.runtime.config import plain_data, structured
 from revolverl.runtime.registry import Registry
 
-AlgoConfig = ppo.PPOConfig | dqn.DQNConfig
+AlgoConfig = ppo.PPOConfig | dqn.DQNConfig | sb3.SB3DQNConfig
 
 
 class Learner(NamedTuple):
@@ -27,6 +26,7 @@ class Learner(NamedTuple):
 ALGOS: Registry[Learner] = Registry("algo")
 ALGOS.register("ppo", Learner(ppo.PPOConfig, ppo.train))
 ALGOS.register("dqn", Learner(dqn.DQNConfig, dqn.train))
+ALGOS.register("sb3_dqn", Learner(sb3.SB3DQNConfig, sb3.train))
 
 
 def algo_config(data: Mapping[str, Any]) -> AlgoConfig:
@@ -49,6 +49,4 @@ def algo_name(cfg: AlgoConfig) -> str:
 
 def algo_dict(cfg: AlgoConfig) -> dict[str, Any]:
     """Plain data that :func:`algo_config` turns back into ``cfg`` (journals, metrics files, workers)."""
-    d = asdict(cfg)
-    d["hidden"] = list(cfg.hidden)
-    return {"name": algo_name(cfg), **d}
+    return {"name": algo_name(cfg), **plain_data(cfg)}
