@@ -37,6 +37,7 @@ from collections import defaultdict
 
 import numpy as np
 import torch
+from _sb3 import sb3_ppo  # bench/ is the script's folder
 
 
 def make_task(args: argparse.Namespace):
@@ -257,36 +258,12 @@ def sequential_fps(args: argparse.Namespace, runs: int) -> float:
 
 
 def sb3_fps(args: argparse.Namespace, runs: int) -> float:
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import VecNormalize
-
     from revolverl import tasks
 
-    task = tasks.get(args.task)
+    task, cfg = tasks.get(args.task), config(args)
     t0 = time.perf_counter()
     for seed in range(runs):  # the task's own gymnasium env and kwargs (gym.make's registered time limit)
-        venv = make_vec_env(task.env_id, n_envs=args.num_envs, seed=seed, env_kwargs=dict(task.env_kwargs))
-        venv = VecNormalize(venv, norm_obs=True, norm_reward=False)
-        model = PPO(
-            "MlpPolicy",
-            venv,
-            n_steps=args.frames_per_batch // args.num_envs,
-            batch_size=args.minibatch_size,
-            n_epochs=10,
-            learning_rate=lambda progress: 1e-3 * progress,
-            gamma=0.98,
-            gae_lambda=0.8,
-            clip_range=0.2,
-            ent_coef=0.0,
-            vf_coef=0.5,
-            max_grad_norm=0.5,
-            policy_kwargs={"net_arch": [64, 64], "activation_fn": torch.nn.Tanh},
-            device="cpu",
-            seed=seed,
-            verbose=0,
-        )
-        model.learn(total_timesteps=args.frames)
+        sb3_ppo(cfg, task.env_id, seed, task.env_kwargs).learn(total_timesteps=args.frames)
     return runs * args.frames / (time.perf_counter() - t0)
 
 

@@ -15,44 +15,27 @@ import argparse
 import time
 
 import torch
+from _sb3 import sb3_ppo  # bench/ is the script's folder
+
+
+def config(frames: int, num_envs: int):
+    from revolverl.rl import PPOConfig
+
+    return PPOConfig(frames=frames, frames_per_batch=2048, num_envs=num_envs, eval_episodes=0)
 
 
 def sb3_fps(env_id: str, frames: int, seed: int, num_envs: int) -> float:
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import VecNormalize
-
     t0 = time.perf_counter()
-    venv = VecNormalize(make_vec_env(env_id, n_envs=num_envs, seed=seed), norm_obs=True, norm_reward=False)
-    model = PPO(
-        "MlpPolicy",
-        venv,
-        n_steps=2048 // num_envs,
-        batch_size=64,
-        n_epochs=10,
-        learning_rate=lambda progress: 3e-4 * progress,
-        gamma=0.99,
-        gae_lambda=0.95,
-        clip_range=0.2,
-        ent_coef=0.0,
-        vf_coef=0.5,
-        max_grad_norm=0.5,
-        policy_kwargs={"net_arch": [64, 64], "activation_fn": torch.nn.Tanh},
-        device="cpu",
-        seed=seed,
-        verbose=0,
-    )
-    model.learn(total_timesteps=frames)
+    sb3_ppo(config(frames, num_envs), env_id, seed).learn(total_timesteps=frames)
     return frames / (time.perf_counter() - t0)
 
 
 def ours_fps(task_name: str, frames: int, seed: int, num_envs: int) -> float:
     from revolverl import tasks
-    from revolverl.rl import PPOConfig, train
+    from revolverl.rl import train
 
     t0 = time.perf_counter()
-    cfg = PPOConfig(frames=frames, frames_per_batch=2048, num_envs=num_envs, eval_episodes=0)
-    result = train(tasks.get(task_name), "original", cfg, seed=seed)
+    result = train(tasks.get(task_name), "original", config(frames, num_envs), seed=seed)
     return result.frames / (time.perf_counter() - t0)
 
 
