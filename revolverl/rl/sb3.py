@@ -31,6 +31,7 @@ from revolverl.envs.transforms import RewardSpec
 from revolverl.envs.wrapper import EvolvedRewardWrapper
 from revolverl.gp.program import RewardProgram
 from revolverl.rl.record import TrainResult, seed_run
+from revolverl.runtime.config import check_values
 from revolverl.runtime.devices import check_device
 from revolverl.tasks.base import Task
 
@@ -81,15 +82,12 @@ class SB3DQNConfig:
     device: str = "cpu"
 
     def __post_init__(self):
-        rules = {
+        check_values("algo", self, {
             **{k: (getattr(self, k) > 0, "positive") for k in ("frames", "learning_rate", "target_update_interval")},
             "exploration_fraction": (0.0 < self.exploration_fraction <= 1.0, "in (0, 1]"),
             "eval_episodes": (self.eval_episodes >= 0, ">= 0"),
             "threads": (self.threads >= 0, ">= 0 (0: torch's default)"),
-        }
-        for key, (ok, must) in rules.items():
-            if not ok:
-                raise ValueError(f"algo.{key}={getattr(self, key)!r} is invalid: must be {must}")
+        })  # fmt: skip
         check_device(self.device)
         if self.settings:
             from stable_baselines3 import DQN  # optional dependency: only settings to check need it here
