@@ -8,7 +8,7 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from revolverl.gp import RewardProgram
+from revolverl.gp import DIV_EPS, REWARD_BOUND, RewardProgram
 from revolverl.gp.compile import CompiledProgram
 from revolverl.gp.program import FORMAT, FORMAT_VERSION
 from revolverl.gp.vm import Assembly
@@ -71,7 +71,7 @@ def test_no_eval_or_exec_while_parsing_or_compiling(monkeypatch, tmp_path):
         RewardProgram.load(path)
     p = RewardProgram.from_string("if_float(flag, div(x, y), mul(x, -1.5))", F)
     compiled = CompiledProgram(list(p.tree), F)  # the tree -> postfix plan -> register-machine code
-    Assembly(compiled.plan(torch.device("cpu"), torch.float32), F)
+    Assembly(compiled.plan(torch.device("cpu"), torch.float32), F, DIV_EPS, REWARD_BOUND)
     monkeypatch.undo()  # running the kernel imports numpy.ma lazily, and imports use exec
     out = p({"x": torch.ones(3), "y": torch.zeros(3), "flag": torch.tensor([True, False, True])})
     assert out.tolist() == [1.0, -1.5, 1.0]

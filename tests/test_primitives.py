@@ -56,6 +56,7 @@ def test_pset_is_cached_and_accepts_type_names():
     [
         ({"add": float}, "clashes"),
         ({"True": bool}, "clashes"),
+        ({"const": float}, "clashes"),  # the ephemeral constant's name
         ({"1x": float}, "not a valid identifier"),
         ({"x": int}, "accepted types: float, bool"),
         ({"x": "double"}, "accepted types: float, bool"),

@@ -2,7 +2,15 @@
 
 from revolverl.gp.compile import REWARD_BOUND, CompiledProgram
 from revolverl.gp.operators import GPConfig, make_toolbox
-from revolverl.gp.primitives import DIV_EPS, PRIMITIVES, make_pset, normalize_features
+from revolverl.gp.primitives import (
+    DIV_EPS,
+    PRIMITIVES,
+    Primitive,
+    make_pset,
+    normalize_features,
+    register_primitive,
+    unregister_primitive,
+)
 from revolverl.gp.program import RewardProgram
 
 __all__ = [
@@ -11,8 +19,11 @@ __all__ = [
     "REWARD_BOUND",
     "CompiledProgram",
     "GPConfig",
+    "Primitive",
     "RewardProgram",
     "make_pset",
     "make_toolbox",
     "normalize_features",
+    "register_primitive",
+    "unregister_primitive",
 ]

@@ -9,7 +9,7 @@ is involved, so tree height is not limited by Python's parser as with DEAP's
 Plans are built per (device, dtype) and only use rewrites that give the same
 values as evaluating every node: sub-trees without features are computed once
 (in the target dtype, with the same torch ops), ``if`` with a constant
-condition keeps one branch, ``x+0``, ``x-0``, ``x*1``, ``and_(True, x)``,
+condition keeps one branch, ``x+0``, ``x-0``, ``x*1``, ``x/1``, ``and_(True, x)``,
 ``or_(False, x)``, ``not_(not_(x))`` and ``if(c, x, x)`` drop the no-op node,
 and a protected division by a constant needs no mask. Intermediate results
 are updated in place where the operand is a temporary.
@@ -17,8 +17,9 @@ are updated in place where the operand is a temporary.
 On CPU (``backend="auto"``) the plan is assembled for the Numba register
 machine of :mod:`revolverl.gp.vm`: the same IEEE float32/float64 operations,
 without torch's per-call dispatch cost, which dominates at the batch sizes of
-RL rollouts (``bench/bench_compile.py`` measures it). On any other device, or
-with ``backend="torch"``, the plan runs on torch ops.
+RL rollouts (``bench/bench_compile.py`` measures it). On any other device, with
+``backend="torch"``, or for a program using a primitive without a VM opcode,
+the plan runs on torch ops.
 """
 
 from __future__ import annotations
@@ -29,7 +30,6 @@ import torch
 from deap import gp
 
 from revolverl.gp.plan import CONST as _CONST
-from revolverl.gp.plan import DIV as _DIV
 from revolverl.gp.plan import DIV_BY_CONST as _DIV_BY_CONST
 from revolverl.gp.plan import FEATURE as _FEATURE
 from revolverl.gp.plan import OP as _OP
@@ -38,11 +38,10 @@ from revolverl.gp.simplify import Expr, to_nested
 from revolverl.gp.vm import Assembly
 from revolverl.runtime.registry import Registry
 
-_INPLACE = {"add": torch.Tensor.add_, "sub": torch.Tensor.sub_, "mul": torch.Tensor.mul_}
 KERNELS: Registry[str] = Registry("backend")  # how a compiled program runs (``backend=``): name -> where
-KERNELS.register("auto", "the Numba register machine on CPU inputs, torch ops elsewhere")
+KERNELS.register("auto", "the Numba register machine on CPU inputs where every primitive has an opcode, else torch ops")
 KERNELS.register("torch", "torch ops, on any device")
-KERNELS.register("numba", "the Numba register machine, CPU inputs only")
+KERNELS.register("numba", "the Numba register machine, CPU inputs and primitives with an opcode only")
 _NP_DTYPES = {torch.float32: "float32", torch.float64: "float64"}
 
 
@@ -55,10 +54,6 @@ def _squeeze(t: torch.Tensor) -> torch.Tensor:
     # [*B, 1] -> [*B]; a 1-d tensor is taken as [*B] already.
     shape = t.shape
     return t.squeeze(-1) if len(shape) >= 2 and shape[-1] == 1 else t
-
-
-def _protected_div(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    return torch.where(b.abs() < DIV_EPS, 1.0, a / b)
 
 
 class _PlanBuilder:
@@ -100,8 +95,7 @@ class _PlanBuilder:
             return self.tensor(1.0)
         if any(v is None for v in values):
             return None
-        fn = _protected_div if name == "div" else PRIMITIVES[name][3]
-        return fn(*values)
+        return PRIMITIVES[name].torch_fn(*values)
 
     def emit(self, e: Expr) -> None:
         c = self.const(e)
@@ -112,6 +106,7 @@ class _PlanBuilder:
             self.plan.append((_FEATURE, e, 0))
             return
         name, args = e
+        prim = PRIMITIVES[name]
         if name in ("if_bool", "if_float"):
             cond = self.const(args[0])
             if cond is not None:
@@ -120,26 +115,20 @@ class _PlanBuilder:
                 return self.emit(args[1])
         elif name == "not_" and isinstance(args[0], tuple) and args[0][0] == "not_":
             return self.emit(args[0][1][0])
-        elif name in ("and_", "or_", "add", "mul", "sub"):
-            neutral = {"and_": True, "or_": False, "add": 0.0, "mul": 1.0, "sub": 0.0}[name]
-            sides = (1,) if name == "sub" else (0, 1)
-            for side in sides:
+        if prim.identity is not None:  # x+0, x-0, x*1, x/1, and_(True, x), or_(False, x): exactly x
+            for side in (0, 1) if prim.commutative else (1,):
                 v = self.const(args[side])
-                if v is not None and bool(v == neutral):
+                if v is not None and bool(v == prim.identity):
                     return self.emit(args[1 - side])
-        elif name == "div":
+        if name == "div":
             d = self.const(args[1])
-            if d is not None:
+            if d is not None:  # not near 0 (const() folded that case): no mask needed
                 self.emit(args[0])
                 self.plan.append((_DIV_BY_CONST, d, 1))
                 return
-            for a in args:
-                self.emit(a)
-            self.plan.append((_DIV, None, 2))
-            return
         for a in args:
             self.emit(a)
-        self.plan.append((_OP, name, len(args)))
+        self.plan.append((_OP, prim, len(args)))
 
 
 class CompiledProgram:
@@ -154,6 +143,10 @@ class CompiledProgram:
         self.features = features
         self.expr = to_nested(nodes)
         self.used = sorted({n.value for n in nodes if isinstance(n, gp.Terminal) and isinstance(n.value, str)})
+        #: primitives of the program without a VM opcode: while any is used, the program runs on torch
+        self.torch_only = sorted(
+            {n.name for n in nodes if isinstance(n, gp.Primitive) and PRIMITIVES[n.name].opcode is None}
+        )
         self._plans: dict[tuple[torch.device, torch.dtype], list[tuple]] = {}
         self._assembly: dict[torch.dtype, Assembly] = {}
 
@@ -182,8 +175,8 @@ class CompiledProgram:
                 except for the batch shape.
             dtype: floating dtype the arithmetic runs in (float32 or float64).
             batch_shape: the batch shape when ``inputs`` is empty.
-            backend: ``"auto"`` (the Numba register machine on CPU, torch elsewhere),
-                ``"torch"`` or ``"numba"`` (CPU only).
+            backend: ``"auto"`` (the Numba register machine on CPU, torch elsewhere or where a
+                primitive has no VM opcode), ``"torch"`` or ``"numba"`` (CPU and VM primitives only).
 
         Returns:
             float32 tensor of shape ``[*B]``, finite, on the device of the inputs.
@@ -217,16 +210,20 @@ class CompiledProgram:
             device = next(iter(values.values())).device if values else torch.device("cpu")
         batch_shape = torch.Size(batch_shape)
         if backend == "auto":
-            backend = "numba" if device.type == "cpu" else "torch"
+            backend = "numba" if device.type == "cpu" and not self.torch_only else "torch"
         elif backend == "numba" and device.type != "cpu":
             raise ValueError(f"backend 'numba' needs CPU inputs, got device {device}")
+        elif backend == "numba" and self.torch_only:
+            raise ValueError(
+                f"backend 'numba' cannot run primitives {self.torch_only} (no VM opcode); use backend 'auto' or 'torch'"
+            )
         if backend == "torch":
             result = _run_torch(self.plan(device, dtype), values)
             result = make_finite(result if result.dtype == dtype else result.to(dtype)).to(torch.float32)
             return result.expand(batch_shape).contiguous() if result.shape != batch_shape else result
         assembly = self._assembly.get(dtype)
         if assembly is None:
-            assembly = self._assembly[dtype] = Assembly(self.plan(device, dtype), self.features)
+            assembly = self._assembly[dtype] = Assembly(self.plan(device, dtype), self.features, DIV_EPS, REWARD_BOUND)
         n = batch_shape.numel()
         flat = {}
         for k, v in values.items():
@@ -289,12 +286,11 @@ def _run_torch(plan: list[tuple], values: dict[str, torch.Tensor]) -> torch.Tens
             args = stack[-arity:]
             owned = temp[-arity:]
             del stack[-arity:], temp[-arity:]
-            if kind == _DIV:
-                out = _protected_div(*args)
-            elif payload in _INPLACE and owned[0] and (args[1].ndim == 0 or args[0].shape == args[1].shape):
-                out = _INPLACE[payload](args[0], args[1])
+            inplace = payload.inplace_fn
+            if inplace is not None and owned[0] and (args[1].ndim == 0 or args[0].shape == args[1].shape):
+                out = inplace(args[0], args[1])
             else:
-                out = PRIMITIVES[payload][3](*args)
+                out = payload.torch_fn(*args)
             stack.append(out)
             temp.append(True)
     (result,) = stack

@@ -16,13 +16,18 @@ from deap import gp
 from revolverl.gp import simplify as _simp
 from revolverl.gp.compile import CompiledProgram
 from revolverl.gp.parse import parse
-from revolverl.gp.primitives import DEFAULT_CONST_RANGE, Features, make_pset, normalize_features, type_name
+from revolverl.gp.primitives import (
+    DEFAULT_CONST_RANGE,
+    PRIMITIVES,
+    Features,
+    make_pset,
+    normalize_features,
+    type_name,
+)
 from revolverl.runtime.files import atomic_write_text
 
 FORMAT = "revolverl.reward_program"
 FORMAT_VERSION = 1
-
-_INFIX = {"add": "+", "sub": "-", "mul": "*", "div": "/", "and_": "and", "or_": "or", "eq": "==", "lt": "<", "gt": ">"}
 
 
 class RewardProgram:
@@ -83,30 +88,36 @@ class RewardProgram:
         return _simp.to_nested(list(self.tree))
 
     def to_infix(self) -> str:
-        """A human-readable infix formula; ``/`` is the protected division."""
+        """A human-readable infix formula; ``/`` is the protected division.
+
+        A primitive without an infix form prints as a call, ``name(a, b)``.
+        """
 
         def walk(e) -> str:
             if not isinstance(e, tuple):
                 return _simp.render(e)
             name, args = e
             parts = [walk(a) for a in args]
-            if name == "not_":
-                return f"(not {parts[0]})"
-            if name in ("if_bool", "if_float"):
-                return f"({parts[1]} if {parts[0]} else {parts[2]})"
-            return f"({parts[0]} {_INFIX[name]} {parts[1]})"
+            infix = PRIMITIVES[name].infix
+            return f"({infix.format(*parts)})" if infix else f"{name}({', '.join(parts)})"
 
         text = walk(self.nested())
         return text[1:-1] if text.startswith("(") and text.endswith(")") and _balanced(text[1:-1]) else text
 
     def to_sympy(self):
-        """The program as a sympy expression (``Piecewise`` for if-then-else and protected division)."""
-        import sympy as sp
+        """The program as a sympy expression (``Piecewise`` for if-then-else and protected division).
+
+        A primitive without a sympy form becomes an undefined sympy function of its name.
+        """
+        import sympy as sp  # an optional heavy import, only for export
+        from sympy.logic.boolalg import BooleanFunction
 
         symbols = {
             name: (sp.Symbol(name, real=True) if typ is float else sp.Symbol(name))
             for name, typ in self.features.items()
         }
+
+        undefined: dict[str, Any] = {}  # sympy functions of the primitives without a sympy form
 
         def walk(e):
             if isinstance(e, bool):
@@ -116,33 +127,12 @@ class RewardProgram:
             if isinstance(e, str):
                 return symbols[e]
             name, args = e
-            a = [walk(x) for x in args]
-            match name:
-                case "add":
-                    return a[0] + a[1]
-                case "sub":
-                    return a[0] - a[1]
-                case "mul":
-                    return a[0] * a[1]
-                case "div":
-                    return sp.Piecewise((sp.Integer(1), sp.Abs(a[1]) < sp.Float(1e-6)), (a[0] / a[1], True))
-                case "and_":
-                    return sp.And(a[0], a[1])
-                case "or_":
-                    return sp.Or(a[0], a[1])
-                case "not_":
-                    return sp.Not(a[0])
-                case "eq":
-                    return sp.Eq(a[0], a[1])
-                case "lt":
-                    return sp.StrictLessThan(a[0], a[1])
-                case "gt":
-                    return sp.StrictGreaterThan(a[0], a[1])
-                case "if_bool":
-                    return sp.ITE(a[0], a[1], a[2])
-                case "if_float":
-                    return sp.Piecewise((a[1], a[0]), (a[2], True))
-            raise AssertionError(name)
+            prim = PRIMITIVES[name]
+            if prim.sympy_fn is not None:
+                return prim.sympy_fn(*(walk(x) for x in args))
+            if name not in undefined:  # a bool result must be a sympy Boolean to stand in a condition
+                undefined[name] = sp.Function(name) if prim.output is float else type(name, (BooleanFunction,), {})
+            return undefined[name](*(walk(x) for x in args))
 
         return walk(self.nested())
 

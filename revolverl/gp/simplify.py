@@ -4,9 +4,13 @@ Trees are converted to a nested form: ``(name, (child, ...))`` for primitives,
 a ``str`` for a feature, a ``float`` or ``bool`` for a constant. The rewriting
 folds constants, sorts the arguments of commutative primitives (``add``, ``mul``,
 ``and_``, ``or_``, ``eq``; ``gt(a, b)`` becomes ``lt(b, a)``), flattens chains
-of ``add``/``mul``/``and_``/``or_``, removes double negation and applies the
-identities ``x+0``, ``x-0``, ``x*1``, ``x*0``, ``x/1``, ``x-x``, ``x/x``,
-``x==x``, ``x<x``, ``if(True, a, b)``, ``if(c, a, a)`` and their bool twins.
+of those that return their argument type (``add``/``mul``/``and_``/``or_``),
+drops a primitive's identity element (``x+0``, ``x-0``, ``x*1``, ``x/1``, ...;
+:attr:`~revolverl.gp.primitives.Primitive.identity`), removes double negation
+and applies ``x*0``, ``x-x``, ``x/x``, ``x==x``, ``x<x``, ``if(True, a, b)``,
+``if(c, a, a)`` and their bool twins. What a primitive is comes from its record
+in :data:`~revolverl.gp.primitives.PRIMITIVES`, so a registered one is folded,
+sorted and flattened too.
 
 The rules hold for finite values; where overflow would make them differ the
 program's result is clamped anyway, and the key only serves caching.
@@ -15,16 +19,13 @@ program's result is clamped anyway, and the key only serves caching.
 from __future__ import annotations
 
 import math
-import operator
 from functools import reduce
 
 from deap import gp
 
-from revolverl.gp.primitives import PRIMITIVES
+from revolverl.gp.primitives import PRIMITIVES, Primitive
 
 Expr = tuple | str | float | bool
-
-_COMMUTATIVE_FLAT = {"add", "mul", "and_", "or_"}
 
 
 def to_nested(nodes: list) -> Expr:
@@ -56,12 +57,14 @@ def _is_const(e: Expr) -> bool:
     return isinstance(e, (bool, float))
 
 
-def _fold(name: str, args: tuple) -> Expr | None:
-    value = PRIMITIVES[name][2](*args)
-    if isinstance(value, bool):
-        return value
-    value = float(value)
-    return value if math.isfinite(value) else None
+def _is_value(e: Expr, value: float | bool) -> bool:
+    # typed: a bool constant is never taken for the float 0.0 or 1.0
+    return type(e) is type(value) and e == value
+
+
+def _fold(prim: Primitive, args: tuple) -> Expr | None:
+    value = prim.output(prim.scalar_fn(*args))
+    return value if prim.output is bool or math.isfinite(value) else None
 
 
 def _flatten(name: str, args: tuple) -> list[Expr]:
@@ -74,20 +77,19 @@ def _flatten(name: str, args: tuple) -> list[Expr]:
     return out
 
 
-def _nary(name: str, args: list[Expr]) -> Expr:
-    """Flattened commutative operation: fold constants, drop identities, sort, refold."""
-    identity = {"add": 0.0, "mul": 1.0, "and_": True, "or_": False}[name]
+def _nary(prim: Primitive, args: list[Expr]) -> Expr:
+    """Flattened commutative, associative operation: fold constants, drop identities, sort, refold."""
+    name, identity = prim.name, prim.identity
     consts = sorted((a for a in args if _is_const(a)), key=repr)
     rest = [a for a in args if not _is_const(a)]
+    const = None
     if name in ("and_", "or_"):
         absorbing = not identity
         if absorbing in consts:
             return absorbing
         rest = list(dict.fromkeys(rest))  # x and x -> x
-        const = None
-    else:
-        op = operator.add if name == "add" else operator.mul
-        const = reduce(op, consts, identity)
+    elif consts:
+        const = prim.output(reduce(prim.scalar_fn, consts))
         if not math.isfinite(const):
             const = None
             rest = args  # keep the overflowing constants as they are
@@ -103,16 +105,21 @@ def _nary(name: str, args: list[Expr]) -> Expr:
     return reduce(lambda a, b: (name, (a, b)), rest)
 
 
+# op(x, x) for any x; the protected division gives 1 also where both are ~0
+_SAME_ARGS: dict[str, Expr] = {"sub": 0.0, "div": 1.0, "eq": True, "lt": False}
+
+
 def simplify(expr: Expr) -> Expr:
     """Simplify the nested form bottom-up (see the module docstring for the rules)."""
     if not isinstance(expr, tuple):
         return expr
     name, args = expr
     args = tuple(simplify(a) for a in args)
-    if name in _COMMUTATIVE_FLAT:
-        return _nary(name, _flatten(name, args))
+    prim = PRIMITIVES[name]
+    if prim.commutative and prim.output is prim.inputs[0]:
+        return _nary(prim, _flatten(name, args))
     if all(_is_const(a) for a in args):
-        folded = _fold(name, args)
+        folded = _fold(prim, args)
         if folded is not None:
             return folded
     if name == "not_":
@@ -131,24 +138,14 @@ def simplify(expr: Expr) -> Expr:
         if name == "if_bool" and a is False and b is True:
             return simplify(("not_", (cond,)))
         return (name, args)
-    a, b = args
-    if name == "sub":
-        if a == b:
-            return 0.0
-        if b == 0.0 and not isinstance(b, bool):
+    if len(args) == 2:
+        a, b = args
+        if prim.identity is not None and _is_value(b, prim.identity):
             return a
-    elif name == "div":
-        if a == b:
-            return 1.0  # protected division gives 1 also where both are ~0
-        if b == 1.0 and not isinstance(b, bool):
-            return a
-    elif name == "eq":
-        if a == b:
-            return True
-        return (name, tuple(sorted(args, key=render)))
-    elif name == "lt":
-        if a == b:
-            return False
-    elif name == "gt":
-        return simplify(("lt", (b, a)))
+        if a == b and name in _SAME_ARGS:
+            return _SAME_ARGS[name]
+        if name == "gt":
+            return simplify(("lt", (b, a)))
+    if prim.commutative:
+        args = tuple(sorted(args, key=render))
     return (name, args)

@@ -15,35 +15,19 @@ import numba
 import numpy as np
 
 from revolverl.gp.plan import CONST as _CONST
-from revolverl.gp.plan import DIV as _DIV
 from revolverl.gp.plan import DIV_BY_CONST as _DIV_BY_CONST
 from revolverl.gp.plan import FEATURE as _FEATURE
-from revolverl.gp.primitives import DIV_EPS, REWARD_BOUND
 
-# opcodes: float bank F, bool bank B
-F_ADD, F_SUB, F_MUL, F_DIV, F_SEL, B_AND, B_OR, B_NOT, B_EQ, B_LT, B_GT, B_SEL = range(12)
-
-OPCODES = {
-    "add": F_ADD,
-    "sub": F_SUB,
-    "mul": F_MUL,
-    "div": F_DIV,
-    "if_float": F_SEL,
-    "and_": B_AND,
-    "or_": B_OR,
-    "not_": B_NOT,
-    "eq": B_EQ,
-    "lt": B_LT,
-    "gt": B_GT,
-    "if_bool": B_SEL,
-}
+# opcodes: float bank F, bool bank B; a primitive's record names its own (``Primitive.opcode``)
+N_OPCODES = 12
+F_ADD, F_SUB, F_MUL, F_DIV, F_SEL, B_AND, B_OR, B_NOT, B_EQ, B_LT, B_GT, B_SEL = range(N_OPCODES)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def run(code, fr, br, scalars, root, out):  # pragma: no cover - compiled
     """Execute ``code`` (rows: op, dst, a, b, c) over the register banks; write finite ``fr[root]`` to ``out``.
 
-    ``scalars`` holds (1.0, DIV_EPS, bound) in the float bank's dtype. Rows are taken
+    ``scalars`` holds (1.0, div_eps, bound) in the float bank's dtype. Rows are taken
     as 1-d views so that each loop is a plain, vectorisable array loop;
     ``error_model="numpy"`` gives IEEE division (no Python zero-division check).
     """
@@ -114,6 +98,14 @@ class Assembly:
 
     Features and constants get registers of their own, filled before the run;
     the result of an operation goes to a free temporary register other than its operands'.
+    Every primitive of the plan must have an opcode.
+
+    Args:
+        plan: the postfix plan; an operation's payload is its :class:`~revolverl.gp.primitives.Primitive`.
+        features: the program's feature schema.
+        div_eps: the protected division's threshold (given by the caller, as ``bound`` is:
+            :mod:`~revolverl.gp.primitives` imports this module for its opcodes).
+        bound: results are clamped to ``[-bound, bound]``.
 
     Attributes:
         code: int64 ``[n_instr, 5]`` instructions (op, dst, a, b, c).
@@ -123,7 +115,7 @@ class Assembly:
         root: float register holding the result.
     """
 
-    def __init__(self, plan: list[tuple], features: dict[str, type]):
+    def __init__(self, plan: list[tuple], features: dict[str, type], div_eps: float, bound: float):
         free: dict[str, list[int]] = {"f": [], "b": []}
         count = {"f": 0, "b": 0}
         fixed: dict[tuple[str, object], int] = {}
@@ -155,27 +147,27 @@ class Assembly:
                 continue
             if kind == _DIV_BY_CONST:
                 stack.append(("f", fixed_reg("f", payload.item(), False), False))
-                name, arity = "div", 2
+                op, out_bank, arity = F_DIV, "f", 2
             else:
-                name = "div" if kind == _DIV else payload
+                op, out_bank = payload.opcode, "f" if payload.output is float else "b"
             args = stack[-arity:]
             del stack[-arity:]
             # the destination is taken before the operands' temporaries are freed: a loop whose
             # output aliases an input defeats LLVM's vectoriser (its overlap check fails), 2-4x slower
-            out_bank = "f" if name in ("add", "sub", "mul", "div", "if_float") else "b"
             dst = free[out_bank].pop() if free[out_bank] else fresh(out_bank)
             for bank, reg, is_temp in args:
                 if is_temp:
                     free[bank].append(reg)
             regs = [r for _, r, _ in args]
             if arity == 3:  # if_*(cond, then, else): a=then, b=else, c=cond
-                code.append((OPCODES[name], dst, regs[1], regs[2], regs[0]))
+                code.append((op, dst, regs[1], regs[2], regs[0]))
             else:
-                code.append((OPCODES[name], dst, regs[0], regs[1] if arity > 1 else 0, 0))
+                code.append((op, dst, regs[0], regs[1] if arity > 1 else 0, 0))
             stack.append((out_bank, dst, True))
         ((_, self.root, _),) = stack
         self.code = np.array(code, dtype=np.int64).reshape(-1, 5)
         self.n_float, self.n_bool = count["f"], count["b"]
+        self._scalars = (1.0, div_eps, bound)
         self._banks: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._lock = threading.Lock()
 
@@ -194,7 +186,7 @@ class Assembly:
             br = np.empty((max(self.n_bool, 1), n), dtype=np.bool_)
             for bank, reg, value in self.consts:
                 (fr if bank == "f" else br)[reg] = value
-            scalars = np.array([1.0, DIV_EPS, REWARD_BOUND], dtype=dtype)
+            scalars = np.array(self._scalars, dtype=dtype)
             banks = self._banks[dtype] = (fr, br, scalars)
         fr, br, scalars = banks
         out = np.empty(n, dtype=np.float32)
