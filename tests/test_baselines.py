@@ -133,7 +133,10 @@ def test_compare_runs_every_method_in_one_run_and_writes_table2(tmp_path):
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["rewards=[original,lisr]", "algo=dqn", "env=cartpole"], "baseline 'lisr' trains with PPO; got DQNConfig: run it with algo=ppo"),
+        (
+            ["rewards=[original,lisr]", "algo=dqn", "env=cartpole"],
+            "baseline 'lisr' trains with PPO; got DQNConfig: run it with algo=ppo",
+        ),
         (["rewards=[original,relara]", "baselines.relara.beta=-1"], "baselines.relara.beta=-1"),
         (["rewards=[bogus]"], "or a baseline: ['eorp', 'lisr', 'relara', 'rosa']"),
         (["rewards=[original,rosa]", "+baselines.rosa.bogus=1"], "unknown key baselines.rosa.bogus; accepted: ["),

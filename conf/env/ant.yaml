@@ -3,7 +3,6 @@
 env:
   name: ant
   options: {}            # task factory options, e.g. {derived_blocks: true}
-  quick_frames: 100000       # algo.frames under experiment=quick
   rates:                 # frames/s per worker on the 2-core dev machine, for the evolve's time estimate
     population: 3500     # (bench/README.md: 2 x 8 learners side by side, 2026-12-21 (docs/results/bench_issue16_2026-12-21/eight29.log))
     single: 2700

@@ -3,5 +3,4 @@
 env:
   name: bipedal_walker
   options: {}            # task factory options, e.g. {derived_blocks: true}
-  quick_frames: 100000       # algo.frames under experiment=quick
 

@@ -4,4 +4,3 @@ env:
   name: blackjack
   options:
     native: true         # the native torch simulator (revolverl.envs.simulators.native); false: gymnasium envs
-  quick_frames: 100000       # algo.frames under experiment=quick

@@ -5,7 +5,6 @@
 env:
   name: mountain_car_continuous
   options: {}
-  quick_frames: 100000     # algo.frames under experiment=quick
   task:
     gym_id: MountainCarContinuous-v0
     module: null           # a module to import first (one that registers gym_id); gymnasium's own here

@@ -337,7 +337,10 @@ def group_defaults() -> dict[tuple[str, str], dict[str, Any]]:
     ``("algo", "ppo_schema")`` and ``("algo", "dqn_schema")`` (one per registered learner),
     ``("gp", "schema")``, ``("fitness", "schema")``, ``("evaluator", "schema")``,
     ``("logger", "schema")``, ``("select", "schema")``, ``("baselines", "schema")``, and the top-level
-    keys of each recipe, ``(None, "<recipe>_schema")``.
+    keys of each recipe, ``(None, "<recipe>_schema")``. A recipe's node also holds the ``env`` group's
+    defaults (:class:`EnvConfig`): the ``conf/env/`` files are global-package files, so they list
+    no schema of their own, and a key they leave out (e.g. ``quick_frames``) still has its default
+    when ``experiment=quick`` interpolates it.
     """
     out: dict[tuple[str, str], dict[str, Any]] = {}
     for name, learner in ALGOS.items():
@@ -346,7 +349,7 @@ def group_defaults() -> dict[tuple[str, str], dict[str, Any]]:
                           ("logger", LoggerConfig), ("select", SelectConfig)):  # fmt: skip
         out[(group, "schema")] = plain_data(schema())
     out[("baselines", "schema")] = baselines.defaults()
-    groups = {"env", "algo", "gp", "fitness", "evaluator", "logger", "baselines", "select"}
+    groups = {"algo", "gp", "fitness", "evaluator", "logger", "baselines", "select"}
     for recipe, schema in (("evolve", EvolveConfig), ("compare", CompareConfig), ("train", TrainConfig)):
         top = plain_data(schema())
         out[(None, f"{recipe}_schema")] = {k: v for k, v in top.items() if k not in groups}
