@@ -27,6 +27,7 @@ from revolverl.gp.operators import GPConfig, Individual, make_toolbox
 from revolverl.gp.parse import parse
 from revolverl.gp.primitives import Features, make_pset
 from revolverl.gp.program import RewardProgram
+from revolverl.runtime.config import check_values
 from revolverl.runtime.files import atomic_write_text
 
 CHECKPOINT_FORMAT = "revolverl.checkpoint"
@@ -57,18 +58,15 @@ class EvolutionConfig:
     shape: GPConfig = field(default_factory=GPConfig)
 
     def __post_init__(self):
-        checks = [
-            ("pop", self.pop >= 2, "an integer >= 2"),
-            ("generations", self.generations >= 0, "an integer >= 0"),
-            ("cxpb", 0.0 <= self.cxpb <= 1.0, "in [0, 1]"),
-            ("mutpb", 0.0 <= self.mutpb <= 1.0, "in [0, 1]"),
-            ("tournament", self.tournament >= 1, "an integer >= 1"),
-            ("elitism", 0 <= self.elitism < self.pop, "in [0, pop)"),
-            ("hof_size", self.hof_size >= 1, "an integer >= 1"),
-        ]
-        for name, ok, accepted in checks:
-            if not ok:
-                raise ValueError(f"gp.{name}={getattr(self, name)!r} is invalid: must be {accepted}")
+        check_values("gp", self, {
+            "pop": (self.pop >= 2, "an integer >= 2"),
+            "generations": (self.generations >= 0, "an integer >= 0"),
+            "cxpb": (0.0 <= self.cxpb <= 1.0, "in [0, 1]"),
+            "mutpb": (0.0 <= self.mutpb <= 1.0, "in [0, 1]"),
+            "tournament": (self.tournament >= 1, "an integer >= 1"),
+            "elitism": (0 <= self.elitism < self.pop, "in [0, pop)"),
+            "hof_size": (self.hof_size >= 1, "an integer >= 1"),
+        })  # fmt: skip
 
 
 def previous_checkpoint(path: Path) -> Path:
