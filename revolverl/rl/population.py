@@ -173,7 +173,6 @@ def _train(
         record_population(results, done, batch["fitness"], batch["original_return"], ret)
         core.learn(it / iterations, batch["obs"], batch["action"], batch["log_prob"], batch["next_obs"], reward, done,
                    batch["terminated"])  # fmt: skip
-        progress.report(k * cfg.frames_per_batch)  # a run waiting on this job sees its frames (runtime.progress)
     env.close()
     wall = (time.perf_counter() - t0) / k
     checkpoints = []
@@ -224,6 +223,8 @@ def _rollout(
         for f in features:
             feats[f].append(out_feats.get(f))
         obs = next_obs
+        progress.report(n)  # each step's frames: a run waiting on this job sees them (runtime.progress) before
+        # the first update's compilation, which on a big population takes longer than its first rollout
 
     def stacked(xs: list[torch.Tensor]) -> torch.Tensor:  # [T, K*E, ...] -> [K, E, T, ...] (a collector's layout)
         return torch.stack(xs).reshape(steps, k, e, *xs[0].shape[1:]).movedim(0, 2)
