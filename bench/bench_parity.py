@@ -395,6 +395,42 @@ def parse_seeds(text: str) -> list[int]:
     return [int(s) for s in text.split(",")]
 
 
+def parity_table(root: Path, reference: str = "sb3", ours: str = "ours") -> Path:
+    """``<root>/table.md``: one row per task folder under ``root`` (its ``summary.json``), ours against SB3.
+
+    The verdict reads the seed-level p (exact permutation test of per-seed F_post, unpaired): ``worse``
+    or ``better`` where p < 0.05, else ``not distinguishable``.
+    """
+    rows = []
+    for path in sorted(root.glob("*/summary.json")):
+        summary = json.loads(path.read_text())
+        v = summary["variants"]
+        if reference not in v or ours not in v:
+            continue
+        a, b = v[ours], v[reference]
+        p = a[f"p_vs_{reference}"]
+        diff = a["F_post_mean"] - b["F_post_mean"]
+        verdict = "not distinguishable" if p >= 0.05 else ("worse" if diff < 0 else "better")
+        rows.append(f"| {summary['task']} | {summary['frames']:,} | {len(b['F_post'])} / {len(a['F_post'])} | "
+                    f"{b['F_post_mean']:.3g} ± {b['F_post_sd']:.2g} | {a['F_post_mean']:.3g} ± {a['F_post_sd']:.2g} | "
+                    f"{diff:+.3g} | {p:.3g} | {verdict} |")  # fmt: skip
+    lines = [
+        f"# PPO parity: `{ours}` against `{reference}` on the original reward",
+        "",
+        "F_post: mean end-goal metric M of 10 greedy episodes per seed (RevolveRL's `evaluate` for both), mean ± sd"
+        " over seeds. p: exact two-sided permutation test of the per-seed F_post means (the seed is the unit)."
+        " Written by `bench/bench_parity.py --table`.",
+        "",
+        f"| task | frames | seeds ({reference} / {ours}) | {reference} | {ours} | {ours} - {reference} | p (seeds) "
+        "| verdict |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        *rows,
+    ]
+    out = root / "table.md"
+    out.write_text("\n".join(lines) + "\n")
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--task", default="swimmer")
@@ -406,7 +442,11 @@ def main() -> None:
     ap.add_argument("--summary", action="store_true", help="only rewrite the summary from the records")
     ap.add_argument("--list", action="store_true", help="print the variants and exit")
     ap.add_argument("--plot", default="", help="comma-separated variants for curves.png (default: none drawn)")
+    ap.add_argument("--table", type=Path, help="only write <TABLE>/table.md from its task folders' summaries")
     args = ap.parse_args()
+    if args.table:
+        print(parity_table(args.table).read_text())
+        return
     if args.list:
         for name, v in VARIANTS.items():
             print(f"{name:32s} {v}")

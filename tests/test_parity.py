@@ -17,20 +17,24 @@ sys.modules["bench_parity"] = parity  # its dataclass looks its module up
 _spec.loader.exec_module(parity)
 
 
-def test_summary_table(tmp_path):
+def test_summary_table_and_the_parity_table(tmp_path):
+    out = tmp_path / "swimmer"
     for variant, values in (("sb3", [1.6, 1.7, 1.65]), ("ours", [-0.2, 0.0, -0.8])):
         for seed, v in zip((700, 701, 702), values, strict=True):
             rec = parity.Record(variant=variant, seed=seed, task="swimmer", frames=50_000, F_post=v,
                                 F_post_sampled=v / 2, F_train=1.0, final_std=[0.5, 0.7])  # fmt: skip
-            path = tmp_path / "runs" / variant / f"seed{seed}.json"
+            path = out / "runs" / variant / f"seed{seed}.json"
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(json.dumps(vars(rec)))
-    summary = parity.summarize(tmp_path)
+    summary = parity.summarize(out)
     rows = summary["variants"]
     assert list(rows) == ["sb3", "ours"]
     assert rows["ours"]["p_vs_sb3"] == pytest.approx(0.1)  # 3 against 3, every ours below every sb3
     assert rows["ours"]["F_post_mean"] == pytest.approx(-1.0 / 3)
-    assert "| `ours` | 700: -0.20, 701: 0.00, 702: -0.80 | -0.33 |" in (tmp_path / "summary.md").read_text()
+    assert "| `ours` | 700: -0.20, 701: 0.00, 702: -0.80 | -0.33 |" in (out / "summary.md").read_text()
+    # the table over task folders: p = 0.1 is the smallest of 3 against 3, so not a verdict of "worse"
+    table = parity.parity_table(tmp_path).read_text()
+    assert "| swimmer | 50,000 | 3 / 3 | 1.65 ± 0.05 | -0.333 ± 0.42 | -1.98 | 0.1 | not distinguishable |" in table
 
 
 def test_normal_policy_patch_clips_in_the_env_and_restores():
