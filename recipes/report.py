@@ -14,17 +14,20 @@ directory (or ``out=``). In Python: ``revolverl.analysis.evolve_report``, ``tabl
 
 import hydra
 from _common import run_cleanly
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from revolverl.analysis.report import evolve_report, table2_report
+from revolverl.api.result_config import ReportConfig
+from revolverl.runtime.config import structured
 
 
-def report(cfg: DictConfig) -> str:
-    if cfg.get("compare"):
+def report(config: DictConfig) -> str:
+    cfg = structured(ReportConfig, config, "")
+    if cfg.compare:
         return f"table -> {table2_report(list(cfg.compare), cfg.out)}"
-    if OmegaConf.is_missing(cfg, "run"):
+    if cfg.run is None:
         raise ValueError("run= is required: the evolve run directory, e.g. run=outputs/evolve/taxi/<date>")
-    return f"report -> {evolve_report(str(cfg.run), cfg.out, int(cfg.top))}"
+    return f"report -> {evolve_report(cfg.run, cfg.out, cfg.top)}"
 
 
 @hydra.main(version_base=None, config_path="../conf", config_name="report")

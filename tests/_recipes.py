@@ -23,16 +23,11 @@ def compose_config(recipe: str, args: list[str]):
 def result_plan(name: str, overrides: list[str] = ()):
     """What ``python recipes/reproduce.py result=<name> <overrides>`` would run (its ``ResultPlan``) and the
     composed config."""
-    from hydra.core.hydra_config import HydraConfig
-    from reproduce import plan
+    from revolverl.api.reproduce import plan
 
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
-        cfg = compose("reproduce", overrides=[f"result={name}", *overrides], return_hydra_config=True)
-        HydraConfig.instance().set_config(cfg)  # plan() records the command line from it
-        try:
-            return plan(cfg), cfg
-        finally:
-            HydraConfig.instance().cfg = None
+        cfg = compose("reproduce", overrides=[f"result={name}", *overrides])
+        return plan(cfg, " ".join(["python recipes/reproduce.py", f"result={name}", *overrides])), cfg
 
 
 def without_times(record):

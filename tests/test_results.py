@@ -260,3 +260,15 @@ def test_every_result_config_composes_into_its_plan(name: str):
     ppo = [c["algo"] for c in trainings if c and c["algo"]["name"] == "ppo"]
     assert all(a["compile"] is False and a["stagger_starts"] is False for a in ppo)
     assert len(ppo) >= len(p.evolves) + bool(p.compare)
+
+
+def test_a_result_with_an_unknown_key_or_a_bad_value_is_refused_when_planned():
+    # the result group has a schema (revolverl.api.result_config): a typo fails before any training
+    from _recipes import result_plan
+
+    with pytest.raises(ValueError, match=r"^unknown key result.colour; accepted: \['ablation', 'bounds', "):
+        result_plan("taxi", ["+result.colour=red"])
+    with pytest.raises(ValueError, match=r"^result.evolved='most' is invalid: must be one of \['best', 'all'\]$"):
+        result_plan("taxi", ["result.evolved=most"])
+    with pytest.raises(ValueError, match=r"^result.ablation.modes=\['total', 'both'\] is invalid: must be fitness"):
+        result_plan("ablation_taxi", ["result.ablation.modes=[total,both]"])

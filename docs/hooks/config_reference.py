@@ -1,7 +1,8 @@
 """The config reference page, generated at build time from the schema dataclasses (an mkdocs hook).
 
 Every key of every group comes from the dataclasses themselves: the groups are discovered from
-the recipes' schemas (:data:`revolverl.api.config.SCHEMAS`): each field whose type is a dataclass
+the recipes' schemas (:data:`revolverl.api.config.SCHEMAS`, and the book's
+:data:`revolverl.api.result_config.BOOK_SCHEMAS`): each field whose type is a dataclass
 is a group, nested dataclasses are its sub-groups, ``algo`` is one group per registered learner
 (:data:`revolverl.rl.ALGOS`) and ``baselines`` one per registered baseline
 (:data:`revolverl.baselines.BASELINES`). The other fields of a schema are its recipe's top-level
@@ -198,10 +199,11 @@ def groups() -> list[Group]:
     The recipes' top-level keys come first, one :class:`Group` per recipe with an empty ``path``.
     """
     from revolverl.api.config import SCHEMAS
+    from revolverl.api.result_config import BOOK_SCHEMAS
 
     top: list[Group] = []
     found: dict[str, tuple[type | None, list[str]]] = {}  # path -> (dataclass or None for registries, recipes)
-    for schema in SCHEMAS:
+    for schema in (*SCHEMAS, *BOOK_SCHEMAS):
         recipe = recipe_name(schema)
         top.append(Group("", schema, f"`{recipe}`", (recipe,)))
         for f in dataclasses.fields(schema):

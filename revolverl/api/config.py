@@ -21,6 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from revolverl import baselines
 from revolverl.analysis.stats import PERMUTATIONS
+from revolverl.api.result_config import ReportConfig, ReproduceConfig
 from revolverl.evaluation import FITNESS_MODES, Fidelity
 from revolverl.evaluation.seeds import SEARCH, VALIDATION
 from revolverl.evaluation.spec import FITNESS_MODE, WORST_FITNESS
@@ -337,7 +338,8 @@ def group_defaults() -> dict[tuple[str, str], dict[str, Any]]:
     ``("algo", "ppo_schema")`` and ``("algo", "dqn_schema")`` (one per registered learner),
     ``("gp", "schema")``, ``("fitness", "schema")``, ``("evaluator", "schema")``,
     ``("logger", "schema")``, ``("select", "schema")``, ``("baselines", "schema")``, and the top-level
-    keys of each recipe, ``(None, "<recipe>_schema")``. A recipe's node also holds the ``env`` group's
+    keys of each recipe, ``(None, "<recipe>_schema")`` (``reproduce`` and ``report`` too:
+    :mod:`revolverl.api.result_config`). A recipe's node also holds the ``env`` group's
     defaults (:class:`EnvConfig`): the ``conf/env/`` files are global-package files, so they list
     no schema of their own, and a key they leave out (e.g. ``quick_frames``) still has its default
     when ``experiment=quick`` interpolates it.
@@ -353,4 +355,7 @@ def group_defaults() -> dict[tuple[str, str], dict[str, Any]]:
     for recipe, schema in (("evolve", EvolveConfig), ("compare", CompareConfig), ("train", TrainConfig)):
         top = plain_data(schema())
         out[(None, f"{recipe}_schema")] = {k: v for k, v in top.items() if k not in groups}
+    # the book's recipes; a reproduce node holds the result group's defaults, as the others hold env's
+    out[(None, "reproduce_schema")] = plain_data(ReproduceConfig())
+    out[(None, "report_schema")] = plain_data(ReportConfig())
     return out

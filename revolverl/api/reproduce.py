@@ -27,12 +27,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from omegaconf import OmegaConf
+from hydra import compose
+from omegaconf import DictConfig, OmegaConf
 
 from revolverl.analysis.aggregate import aggregate_book
 from revolverl.analysis.book import COMPARISONS, JOURNAL, result_figures, table2_book, write_tables
 from revolverl.api.compare import compare
 from revolverl.api.evolve import CHECKPOINTS, evolve
+from revolverl.api.result_config import ReproduceConfig
+from revolverl.runtime.config import structured
 from revolverl.runtime.files import atomic_write_text, write_json
 
 EVOLVE_FILES = (
@@ -80,6 +83,58 @@ class ResultPlan:
     labels: dict[str, str] = field(default_factory=dict)
     bounds: tuple[float | None, float | None] | None = None
     evolved_from: Path | None = None
+
+
+SB3_EXTRA = {"frames": "algo.frames", "seeds": "seeds", "eval_episodes": "eval_episodes"}  # extra.sb3_dqn's keys
+
+
+def stage(recipe: str, overrides: list[str], **top: Any) -> dict[str, Any]:
+    """The plain config ``recipes/<recipe>.py`` would run with these overrides (no tracking).
+
+    Composed by Hydra's compose API, so inside Hydra's context: ``recipes/reproduce.py``, or
+    ``hydra.initialize_config_dir`` over ``conf/``.
+    """
+    cfg = OmegaConf.to_container(compose(config_name=recipe, overrides=[*overrides, "logger.mode=disabled"]),
+                                 resolve=True)  # fmt: skip
+    return {**cfg, **top}
+
+
+def plan(config: DictConfig, command: str = "") -> ResultPlan:
+    """Every stage of the result ``config.result`` (the composed ``reproduce`` config), as plain configs.
+
+    The result's keys are checked against :class:`~revolverl.api.result_config.ReproduceConfig`
+    first (an unknown key or a wrong type is one clear error), then each stage is composed as its
+    recipe composes it (:func:`stage`): ``env=<env>``, the stage's overrides, then ``extra``'s.
+
+    Args:
+        config: the ``reproduce`` config (``result``, ``out``, ``work``, ``extra``), inside Hydra's context.
+        command: the command line that asked for it, recorded in ``result.yaml``.
+
+    Raises:
+        ValueError: a bad key or value of the result, or of a stage's config.
+    """
+    cfg = structured(ReproduceConfig, config, "")
+    r, extra = cfg.result, cfg.extra
+    env = [f"env={r.env}"]
+    meta = OmegaConf.to_container(config.result, resolve=True) | {"command": command}  # the result's own keys
+    p = ResultPlan(r.name, Path(cfg.out), Path(cfg.work), meta=meta, evolved=r.evolved, labels=dict(r.labels),
+                   bounds=tuple(r.bounds) if r.bounds else None,
+                   evolved_from=Path(cfg.out).parent / r.evolved_from if r.evolved_from else None)  # fmt: skip
+    p.evolves = {int(s): stage("config", [*env, *r.evolve, *extra.evolve, f"seed={s}"]) for s in r.gp_seeds}
+    for name in COMPARISONS:
+        st = getattr(r, name)
+        if st is not None:
+            over = [*env, *st.overrides, *extra.compare]
+            if name == "sb3_dqn":  # extra.sb3_dqn.<key>: SB3's DQN alone, after extra.compare
+                over += [f"{SB3_EXTRA[k]}={v}" for k, v in vars(extra.sb3_dqn).items() if v is not None]
+            setattr(p, name, stage("compare", over, rewards=list(st.rewards)))
+    if r.ablation is not None:
+        a = r.ablation
+        base = [*env, *a.evolve, *extra.evolve]
+        p.ablation = {
+            m: {int(s): stage("config", [*base, f"fitness.mode={m}", f"seed={s}"]) for s in a.gp_seeds} for m in a.modes
+        }
+    return p
 
 
 def _copy(src: Path, dst: Path, names: tuple[str, ...]) -> None:
