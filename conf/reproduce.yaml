@@ -1,6 +1,6 @@
 # recipes/reproduce.py: one result of the results book (docs/results/<name>/), from conf/result/<name>.yaml.
 defaults:
-  - reproduce_schema   # out, work, progress, extra (and the result's keys): revolverl.api.result_config
+  - reproduce_schema   # out, work, progress, extra: revolverl.api.result_config (the result's keys too)
   - _self_
   - result: taxi
   - override hydra/job_logging: stdout

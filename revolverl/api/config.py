@@ -355,7 +355,8 @@ def group_defaults() -> dict[tuple[str, str], dict[str, Any]]:
     for recipe, schema in (("evolve", EvolveConfig), ("compare", CompareConfig), ("train", TrainConfig)):
         top = plain_data(schema())
         out[(None, f"{recipe}_schema")] = {k: v for k, v in top.items() if k not in groups}
-    # the book's recipes; a reproduce node holds the result group's defaults, as the others hold env's
-    out[(None, "reproduce_schema")] = plain_data(ReproduceConfig())
+    # the book's recipes; the result group is checked by revolverl.api.reproduce.plan (result.yaml records
+    # what the result's own file says, so no defaults are merged into it here)
+    out[(None, "reproduce_schema")] = {k: v for k, v in plain_data(ReproduceConfig()).items() if k != "result"}
     out[(None, "report_schema")] = plain_data(ReportConfig())
     return out
