@@ -395,11 +395,12 @@ def parse_seeds(text: str) -> list[int]:
     return [int(s) for s in text.split(",")]
 
 
-def parity_table(root: Path, reference: str = "sb3", ours: str = "ours") -> Path:
+def parity_table(root: Path, reference: str = "sb3", ours: str = "ours", min_seeds: int = 5) -> Path:
     """``<root>/table.md``: one row per task folder under ``root`` (its ``summary.json``), ours against SB3.
 
     The verdict reads the seed-level p (exact permutation test of per-seed F_post, unpaired): ``worse``
-    or ``better`` where p < 0.05, else ``not distinguishable``.
+    or ``better`` where p < 0.05, else ``not distinguishable``. A task with fewer than ``min_seeds``
+    seeds of either learner (a run not finished) gets no verdict, only its seed counts.
     """
     rows = []
     for path in sorted(root.glob("*/summary.json")):
@@ -408,6 +409,10 @@ def parity_table(root: Path, reference: str = "sb3", ours: str = "ours") -> Path
         if reference not in v or ours not in v:
             continue
         a, b = v[ours], v[reference]
+        if min(len(a["F_post"]), len(b["F_post"])) < min_seeds:
+            rows.append(f"| {summary['task']} | {summary['frames']:,} | {len(b['F_post'])} / {len(a['F_post'])} | "
+                        f"not finished: fewer than {min_seeds} seeds | | | | |")  # fmt: skip
+            continue
         p = a[f"p_vs_{reference}"]
         diff = a["F_post_mean"] - b["F_post_mean"]
         verdict = "not distinguishable" if p >= 0.05 else ("worse" if diff < 0 else "better")
