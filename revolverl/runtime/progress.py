@@ -5,8 +5,8 @@ alone would not move for hours. Each training loop calls :func:`report` after ev
 trains (the population trainer after every step it collects); where a run has switched reporting
 on in that process (:func:`activate`, which the evaluation jobs do with the run's progress
 folder), the process's cumulative count goes to ``<folder>/<pid>.json``, at most every
-:data:`EVERY` seconds and when the job ends (:func:`finish`). :class:`Watcher`, in the run's own process, sums the folder's files and
-shows them as a progress bar in frames, with the rate.
+:data:`EVERY` seconds and when the job ends (:func:`finish`). :class:`Watcher`, in the run's own
+process, sums the folder's files and shows them as a progress bar in frames, with the rate.
 
 Workers on other machines (a Ray cluster) write to their own disks: their frames are not seen.
 """
