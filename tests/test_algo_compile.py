@@ -64,9 +64,9 @@ def test_auto_compiles_a_long_hopper_training_and_not_a_short_one():
 
 
 def test_auto_is_eager_on_a_gpu(monkeypatch):
-    import revolverl.runtime.devices as devices
+    import revolverl.rl.ppo as ppo
 
-    monkeypatch.setattr(devices, "check_device", lambda device: None)  # no GPU needed to build the config
+    monkeypatch.setattr(ppo, "check_device", lambda device: None)  # no GPU needed to build the config
     assert not compiles(PPOConfig(frames=1_000_000, device="cuda"), discrete=False)
 
 

@@ -32,6 +32,7 @@ def _ordered(ac):
 @pytest.mark.parametrize("name, entropy", [("hopper", 0.0), ("cartpole", 0.01), ("taxi", 0.01)])
 def test_core_loss_equals_clip_ppo_loss(name, entropy):
     """PPOCore's loss of one learner (K = 1) and its gradients are TorchRL's ClipPPOLoss on the same modules."""
+    torch.manual_seed(0)  # the data, not the tests run before in this worker, decide the summation-order noise
     task = tasks.get(name)
     env = make_env(task, "original", num_envs=4, seed=0)
     ac = make_actor_critic(task.obs_dim, env.action_spec, task.discrete_actions, obs_categories=task.obs_categories)
