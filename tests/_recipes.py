@@ -9,7 +9,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "recipes"))
 from _common import run_cleanly  # noqa: E402  (stores the groups' defaults in Hydra's config store)
 
-CONFIGS = {"evolve": "config", "train": "train", "compare": "compare"}
+CONFIGS = {"evolve": "config", "train": "train", "compare": "compare", "report": "report"}
 
 __all__ = ["CONFIGS", "ROOT", "compose_config", "result_plan", "run_cleanly", "without_times"]
 

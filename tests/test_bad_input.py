@@ -163,6 +163,7 @@ def _id(case) -> str:
     return f"{values[0]} " + " ".join(values[1])
 
 
+@pytest.mark.xdist_group("earlier")  # on one xdist worker, which builds the module fixture once
 @pytest.mark.parametrize("recipe, args, message", CASES, ids=[_id(c) for c in CASES])
 def test_bad_input_one_clear_message_nothing_lost(earlier, tmp_path, capsys, recipe, args, message):
     before = _snapshot(earlier)

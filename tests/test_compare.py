@@ -132,23 +132,3 @@ def test_compare_seeds_are_disjoint_from_every_evolve_training_seed():
     assert set(search_seeds(evolve.seed, evolve.fitness.seeds)).isdisjoint(comparison_seeds(compare.seed, 50))
     with pytest.raises(ValueError, match=r"fitness.seeds=251 is invalid: must be an integer in \[1, 250\]"):
         search_seeds(0, 251)
-
-
-def test_report_on_an_evolve_run(tmp_path):
-    run = tmp_path / "run"
-    evolve = [sys.executable, str(ROOT / "recipes/evolve.py"), "env=mock", "gp.pop=4", "gp.generations=2",
-              "algo.frames=512", "algo.frames_per_batch=512", "fitness.seeds=1", "evaluator=serial",
-              "logger.mode=disabled", f"hydra.run.dir={run}"]  # fmt: skip
-    proc = subprocess.run(evolve, capture_output=True, text=True, timeout=600, cwd=ROOT)
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    proc = _recipe("report", None, f"run={run}")
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    md = (run / "report.md").read_text()
-    best = json.loads((run / "best_reward.json").read_text())
-    assert f"`{best['infix']}`" in md and "$" in md and "| 2 |" in md  # the best formula, LaTeX, generation 2
-    for name in ("fitness_per_generation.png", "tree_size_per_generation.png"):
-        assert _non_blank(run / name)
-    bad = _recipe("report", None, f"run={tmp_path / 'nothing'}")
-    assert bad.returncode == 2 and "is not an evolve run" in bad.stderr
-    missing = _recipe("report", None)
-    assert missing.returncode == 2 and "run= is required" in missing.stderr

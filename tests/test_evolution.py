@@ -1,10 +1,12 @@
 """The GP loop, the evaluator (cache, journal, backends) and the evolve recipe."""
 
 import dataclasses
+import importlib
 import json
 import math
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -14,7 +16,8 @@ from typing import ClassVar
 
 import pytest
 import torch
-from _recipes import without_times
+from _recipes import compose_config, run_cleanly, without_times
+from matplotlib.image import imread
 
 from revolverl import tasks
 from revolverl.evaluation import EvalResult, EvalSpec, Evaluator, evaluate_expression, read_journal
@@ -232,9 +235,20 @@ def _journal_keys(run_dir):
     return [r.key for r in read_journal(run_dir / "evaluations.jsonl")]
 
 
-def test_evolve_recipe_outputs_and_sigkill_resume(tmp_path):
-    full = tmp_path / "full"
-    proc = _evolve(full)
+@pytest.fixture(scope="module")
+def evolve_run(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+    """One tiny evolve through the recipe (``_evolve``'s defaults), shared by the tests that only read it."""
+    run = tmp_path_factory.mktemp("evolve") / "full"
+    return run, _evolve(run)
+
+
+# the tests of the module fixture run on one xdist worker (scripts/test.sh: --dist loadgroup), which builds it once
+shares_the_run = pytest.mark.xdist_group("evolve_run")
+
+
+@shares_the_run
+def test_evolve_recipe_outputs_and_sigkill_resume(evolve_run, tmp_path):
+    full, proc = evolve_run
     assert proc.returncode == 0, proc.stderr[-3000:]
     for name in ("evaluations.jsonl", "checkpoint.json", "logbook.csv", "best_reward.json", "hall_of_fame.json",
                  "summary.md"):  # fmt: skip
@@ -318,15 +332,36 @@ def test_pool_workers_exit_when_the_evolve_process_is_killed(tmp_path):
     assert not alive, [c.pid for c in alive]
 
 
-def test_same_config_and_seed_give_an_identical_journal(tmp_path):
+@shares_the_run
+def test_same_config_and_seed_give_an_identical_journal(evolve_run, tmp_path):
     # that the seed matters is checked by test_evolve_multirun (seed=0,1 give different journals)
-    runs = [tmp_path / "a", tmp_path / "b"]
-    for run in runs:
-        proc = _evolve(run, "gp.generations=2", "seed=4")
-        assert proc.returncode == 0, proc.stderr[-2000:]
+    runs = [evolve_run[0], tmp_path / "again"]
+    proc = _evolve(runs[1])
+    assert proc.returncode == 0, proc.stderr[-2000:]
     a, b = (_timeless_journal(r) for r in runs)
     assert a == b  # every program, key, per-seed figure and frame count, in the same order
     assert (runs[0] / "logbook.csv").read_text() == (runs[1] / "logbook.csv").read_text()
+
+
+@shares_the_run
+def test_report_on_an_evolve_run(evolve_run, tmp_path, capsys):
+    run = tmp_path / "run"
+    shutil.copytree(evolve_run[0], run)  # the report writes into the run's folder
+    report = [sys.executable, str(ROOT / "recipes/report.py"), f"run={run}"]
+    proc = subprocess.run(report, capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    md = (run / "report.md").read_text()
+    best = json.loads((run / "best_reward.json").read_text())
+    assert f"`{best['infix']}`" in md and "$" in md and "| 3 |" in md  # the best formula, LaTeX, generation 3
+    for name in ("fitness_per_generation.png", "tree_size_per_generation.png"):
+        img = imread(run / name)
+        assert img.ndim == 3 and img.shape[0] > 100 and float(img[..., :3].std()) > 0.02  # drawn, not blank
+    # bad input, in this process through the recipe's own function and run_cleanly: one line, exit 2
+    recipe = importlib.import_module("report")
+    for args, message in (([f"run={tmp_path / 'nothing'}"], "is not an evolve run"), ([], "run= is required")):
+        with pytest.raises(SystemExit) as exit_:
+            run_cleanly(lambda args=args: recipe.report(compose_config("report", args)))
+        assert exit_.value.code == 2 and message in capsys.readouterr().err
 
 
 def test_successive_halving_promotes_the_best_and_resumes_them(tmp_path):
