@@ -66,24 +66,30 @@ PENDULUM_FAST = {**PENDULUM, "frames": 12_288, "frames_per_batch": 512, "minibat
                  "gamma": 0.98, "lmbda": 0.8}  # fmt: skip
 EORP_SMALL = {"population": 2, "offspring": 2, "generations": 1, "scale_frames": 512, "sigma": 0.1}
 LISR_SMALL = {"pop": 3, "segment": 2048, "inherit_policy": False}
-# (baseline, task, PPO settings of the final policy, the baseline's settings); small budgets, measured to learn
+# (baseline, task, PPO settings of the final policy, the baseline's settings); small budgets, measured to learn.
+# Each baseline learns one task in the default suite, alternating discrete and continuous actions; its other task
+# is a slow check (`-m slow`), to keep CI in budget (each baseline's own module runs both tasks end to end)
+SECOND = pytest.mark.slow
 LEARNING = [
     # LISR at this budget is a lottery over its random initial trees (seeds 0-2 improved 3/3 on CartPole, 1/3 on
     # InvertedPendulum, where plain PPO learns on all three); seed 0 is one that learns on both
     ("lisr", "cartpole", CARTPOLE, LISR_SMALL),
-    ("lisr", "inverted_pendulum", PENDULUM_FAST, LISR_SMALL),
-    ("eorp", "cartpole", CARTPOLE,
-     {**EORP_SMALL, "candidate_frames": 2048, "features": ["pole_angle", "pole_angular_velocity"]}),
+    pytest.param("lisr", "inverted_pendulum", PENDULUM_FAST, LISR_SMALL, marks=SECOND),
+    pytest.param("eorp", "cartpole", CARTPOLE,
+                 {**EORP_SMALL, "candidate_frames": 2048, "features": ["pole_angle", "pole_angular_velocity"]},
+                 marks=SECOND),
     ("eorp", "inverted_pendulum", PENDULUM_FAST,
      {**EORP_SMALL, "candidate_frames": 1024, "features": ["hinge", "hinge_vel"]}),
     ("relara", "cartpole", CARTPOLE, {}),
-    ("relara", "inverted_pendulum", PENDULUM, {}),
-    ("rosa", "cartpole", CARTPOLE, {"epochs": 4}),
+    pytest.param("relara", "inverted_pendulum", PENDULUM, {}, marks=SECOND),
+    pytest.param("rosa", "cartpole", CARTPOLE, {"epochs": 4}, marks=SECOND),
     ("rosa", "inverted_pendulum", {**PENDULUM, "frames": 16_384}, {"epochs": 4}),
 ]  # fmt: skip
 
 
-@pytest.mark.parametrize("name, env, algo, options", LEARNING, ids=[f"{c[0]}-{c[1]}" for c in LEARNING])
+@pytest.mark.parametrize(
+    "name, env, algo, options", LEARNING, ids=[f"{v[0]}-{v[1]}" for v in (getattr(c, "values", c) for c in LEARNING)]
+)
 def test_baseline_policy_improves_over_the_untrained_one(name, env, algo, options):
     task = tasks.get(env)
     cfg = PPOConfig(**algo)

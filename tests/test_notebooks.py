@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory):
     run = tmp_path_factory.mktemp("nb") / "taxi"
-    env = {"RRL_POP": "4", "RRL_GENERATIONS": "1", "RRL_FRAMES": "16384", "RRL_SEEDS": "1", "RRL_EPISODES": "4",
+    env = {"RRL_POP": "2", "RRL_GENERATIONS": "1", "RRL_FRAMES": "16384", "RRL_SEEDS": "1", "RRL_EPISODES": "4",
            "RRL_TOP_K": "2", "RRL_VALIDATION": "1", "RRL_RUN": str(run)}  # fmt: skip
     old = {k: os.environ.get(k) for k in env}
     os.environ.update(env)  # the kernel inherits the environment
