@@ -24,7 +24,8 @@ Variants (``--variants``, comma-separated; ``--list`` prints them):
 * ``ours``: ``PPOConfig()``'s defaults; the others change one setting of it (or several, named).
 * ``*normal*``: EXPERIMENT, not a library option: the policy is an unsquashed Normal with the
   actions clipped to the bounds by the env (stored unclipped, as SB3 and CleanRL do) and the greedy
-  action its mean, by patching ``revolverl.rl.networks`` and ``TaskEnv._step`` in this process only.
+  action its mean, by patching ``revolverl.rl.networks`` and ``TaskEnv._step`` in this process only
+  (the patches: ``bench/_parity_experiments.py``).
 * ``*logstd<v>*``: EXPERIMENT: the policy's log-std starts at ``v`` (ours: 0).
 * ``ours_in_phase``: all training sub-envs start together (``stagger_starts=False``, the learner before
   the fix; the Swimmer diagnosis in ``docs/results/ppo_parity/README.md`` called it ``ours``, and the
@@ -45,13 +46,13 @@ import json
 import math
 import os
 import time
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
+from _parity_experiments import clipped_loc_greedy, log_std_start, normal_policy  # bench/ is the script's folder
 
 from revolverl.analysis.stats import seed_permutation_test
 
@@ -95,98 +96,6 @@ class Record:
     post_fitness_sampled: list[float] = field(default_factory=list)
     post_fitness_clip: list[float] | None = None
     curve: list[list[float]] = field(default_factory=list)  # [frames, mean M of the episodes that ended]
-
-
-# --------------------------------------------------------------------------------------------- experiments
-
-
-class _ClippedNormal(torch.distributions.Independent):
-    """EXPERIMENT: SB3's continuous policy: an unsquashed diagonal Normal; the env clips its actions."""
-
-    def __init__(self, loc: torch.Tensor, scale: torch.Tensor):
-        super().__init__(torch.distributions.Normal(loc, scale, validate_args=False), 1, validate_args=False)
-
-    @property
-    def deterministic_sample(self) -> torch.Tensor:
-        return self.base_dist.loc  # the mean; the env clips it (SB3: predict(deterministic=True) clips)
-
-
-@contextlib.contextmanager
-def normal_policy() -> Iterator[None]:
-    """EXPERIMENT: our PPO with an unsquashed Normal policy and env-side clipping, in this process only."""
-    from revolverl.envs.task_env import TaskEnv
-    from revolverl.rl import networks
-
-    dist0, sample0, step0 = networks.action_dist, networks.BatchedActorCritic.sample, TaskEnv._step
-
-    def action_dist(discrete, out, scale, low, high):
-        return dist0(discrete, out, scale, low, high) if discrete else _ClippedNormal(out, scale)
-
-    def sample(self, obs, noise=None):
-        if self.discrete:
-            return sample0(self, obs, noise)
-        dist = self.dist(self.norm(obs))
-        normal = dist.base_dist
-        action = (torch.randn_like(normal.loc) if noise is None else noise) * normal.scale + normal.loc
-        return action, dist.log_prob(action)
-
-    def step(self, tensordict):  # the stored action stays unclipped; the simulator gets it clipped
-        space = self.action_spec.space
-        tensordict = tensordict.clone(False)
-        tensordict.set("action", tensordict.get("action").clamp(space.low, space.high))
-        return step0(self, tensordict)
-
-    networks.action_dist, networks.BatchedActorCritic.sample, TaskEnv._step = action_dist, sample, step
-    try:
-        yield
-    finally:
-        networks.action_dist, networks.BatchedActorCritic.sample, TaskEnv._step = dist0, sample0, step0
-
-
-@contextlib.contextmanager
-def log_std_start(value: float) -> Iterator[None]:
-    """EXPERIMENT: the policy's state-independent log-std starts at ``value`` (ours: 0)."""
-    from revolverl.rl import ppo
-
-    make0 = ppo.make_actor_critic
-
-    def make(*args, **kwargs):
-        ac = make0(*args, **kwargs)
-        if not ac.discrete:
-            with torch.no_grad():
-                ac.policy_body[1].state_independent_scale.fill_(value)
-        return ac
-
-    ppo.make_actor_critic = make
-    try:
-        yield
-    finally:
-        ppo.make_actor_critic = make0
-
-
-@contextlib.contextmanager
-def clipped_loc_greedy() -> Iterator[None]:
-    """For evaluation: a TanhNormal policy's greedy action ``clip(loc)`` (affinely to the bounds), not ``tanh(loc)``."""
-    from torchrl.modules import TanhNormal
-
-    from revolverl.rl import networks
-
-    class ClipGreedy(TanhNormal):
-        @property
-        def deterministic_sample(self) -> torch.Tensor:
-            m = self.root_dist.mean.clamp(-1.0, 1.0)
-            return self.low + (m + 1.0) * (self.high - self.low) / 2
-
-    dist0 = networks.action_dist
-
-    def action_dist(discrete, out, scale, low, high):
-        return dist0(discrete, out, scale, low, high) if discrete else ClipGreedy(out, scale, low=low, high=high)
-
-    networks.action_dist = action_dist
-    try:
-        yield
-    finally:
-        networks.action_dist = dist0
 
 
 # --------------------------------------------------------------------------------------------- learners

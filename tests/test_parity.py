@@ -1,4 +1,4 @@
-"""bench/bench_parity.py: its table and the experiment's patches (fast: no training)."""
+"""bench/bench_parity.py: its table, and the experiments' patches (bench/_parity_experiments.py; fast: no training)."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ import pytest
 import torch
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "bench"))  # the bench imports its helper modules as a script does
 _spec = importlib.util.spec_from_file_location("bench_parity", ROOT / "bench" / "bench_parity.py")
 parity = importlib.util.module_from_spec(_spec)
 sys.modules["bench_parity"] = parity  # its dataclass looks its module up
