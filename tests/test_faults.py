@@ -17,6 +17,9 @@ from revolverl.runtime import Backend, JobFailed, append_jsonl, read_jsonl
 F = {"x": float, "y": float}
 
 
+HANG_S = 600  # a hung call sleeps this long: a run that waited for it would take longer
+
+
 def flaky(marker: str, value: int, mode: str) -> int:
     """Dies (``kill``) or hangs (``hang``) on the first attempt of each marker, succeeds on the next."""
     path = Path(marker)
@@ -25,7 +28,7 @@ def flaky(marker: str, value: int, mode: str) -> int:
     if first and mode == "kill":
         os.kill(os.getpid(), signal.SIGKILL)
     if first and mode == "hang":
-        time.sleep(600)
+        time.sleep(HANG_S)
     if mode == "always-kill":
         os.kill(os.getpid(), signal.SIGKILL)
     if mode == "raise":
@@ -67,7 +70,8 @@ def test_dead_and_hung_workers_are_retried_then_recorded(tmp_path, kind):
         assert got[2] == 30
         assert isinstance(got[3], JobFailed) and got[3].attempts == 2 and "worker died" in got[3].error
         assert isinstance(got[4], JobFailed) and got[4].attempts == 1 and "RuntimeError: bad value 5" in got[4].error
-    assert elapsed < 300  # the hung call was stopped (it sleeps 600 s), not waited for
+    # the hung call was stopped (timeout 8 s), not waited for; Ray's worker restarts took 325 s on 2 busy cores
+    assert elapsed < HANG_S
 
 
 def test_backend_bad_settings():
