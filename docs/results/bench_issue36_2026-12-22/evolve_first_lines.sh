@@ -1,6 +1,6 @@
 #!/bin/bash
 # issue 36: Ant's first lines alone; Hopper's first and second evolve with a fresh Inductor cache, and eager
-cd /work/main
+cd "$(git rev-parse --show-toplevel)"  # the repository root
 stamp() { python3 -c '
 import sys, time
 t0 = float(sys.argv[1])
