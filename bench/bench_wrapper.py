@@ -31,14 +31,16 @@ TARGETS = {"taxi": 2.0, "hopper": 1.2}
 
 
 def per_step(env: gym.Env, actions: list) -> float:
-    """Microseconds per ``env.step`` over ``actions``, a reset (untimed part of the loop) where one ends."""
+    """Microseconds per ``env.step`` over ``actions``, with a reset (not timed) where an episode ends."""
     env.reset(seed=0)
-    t0 = time.perf_counter()
+    clock, spent = time.perf_counter, 0.0
     for a in actions:
+        t0 = clock()
         _, _, terminated, truncated, _ = env.step(a)
+        spent += clock() - t0
         if terminated or truncated:
             env.reset()
-    return (time.perf_counter() - t0) / len(actions) * 1e6
+    return spent / len(actions) * 1e6
 
 
 def main() -> None:

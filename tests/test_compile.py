@@ -171,3 +171,22 @@ def test_repeated_cpu_calls_take_the_fast_path_with_the_same_results():
         first, again = p(inputs), p(inputs)
         assert torch.equal(first, want) and torch.equal(again, want)
         assert again.shape == want.shape == inputs["flag"].shape[: want.dim()]
+
+
+def test_on_numpy_equals_the_tensor_call():
+    """One env's lean path (numpy in, numpy out) gives the CPU float32 call's values, bit for bit."""
+    tb = make_toolbox(make_pset(MIXED))
+    random.seed(7)
+    raw = make_inputs(32, seed=1)
+    arrays = {k: (v if MIXED[k] is bool else v.astype(np.float32)) for k, v in raw.items()}
+    tensors = {k: torch.as_tensor(v) for k, v in arrays.items()}
+    with np.errstate(all="ignore"):
+        for _ in range(300):
+            p = RewardProgram(tb.individual(), MIXED)
+            got = p.on_numpy(arrays, 32)
+            assert got.dtype == np.float32 and got.shape == (32,)
+            assert np.array_equal(got, p(tensors).numpy()), str(p)
+    assert RewardProgram.from_string("-1.5", MIXED).on_numpy({}, 3).tolist() == [-1.5] * 3
+    p = RewardProgram.from_string("if_float(is_healthy, ctrl_0, 2.0)", MIXED)
+    with pytest.raises(ValueError, match=r"missing features \['is_healthy'\]; the program uses \['ctrl_0', 'is_h"):
+        p.on_numpy({"ctrl_0": arrays["ctrl_0"]}, 32)

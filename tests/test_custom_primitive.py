@@ -67,6 +67,9 @@ def test_parse_print_simplify_compile_and_export(custom, monkeypatch):
     assert torch.equal(p.simplified()(inputs), want)
     assert torch.equal(p(inputs, dtype=torch.float64, backend="torch"), want)
     assert CompiledProgram(list(p.tree), F).torch_only == ["ge", "max"]
+    # one env's numpy path (the gymnasium wrapper's) falls back to torch ops alike
+    arrays = {k: v.numpy() for k, v in inputs.items()}
+    assert p.on_numpy(arrays, 4).tolist() == want.tolist()
     with pytest.raises(ValueError, match=r"backend 'numba' cannot run primitives \['ge', 'max'\] \(no VM opcode\)"):
         p(inputs, backend="numba")
 

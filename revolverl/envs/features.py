@@ -3,16 +3,21 @@
 What :attr:`Task.features` declares, computed from what a simulator gives: the decoded
 observation columns of s' (and of s, as ``prev_<name>``), the action (one bool per discrete
 action, one float per continuous component) and the task's info features. Used by the task env
-and the gymnasium wrapper alike.
+(on torch tensors) and the gymnasium wrapper (on numpy arrays) alike.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
 import torch
 
 from revolverl.tasks.base import Task
+
+
+def _float32(v: torch.Tensor | np.ndarray) -> torch.Tensor | np.ndarray:
+    return v.to(torch.float32) if isinstance(v, torch.Tensor) else np.asarray(v, dtype=np.float32)
 
 
 class FeaturePlan:
@@ -54,12 +59,15 @@ class FeaturePlan:
         self.names = names
         self.needs_prev = any(src == "prev" for _, src, _, _ in self.plan)
         self.needs_obs = any(src == "obs" for _, src, _, _ in self.plan)
+        self.needs_info = any(src == "info" for _, src, _, _ in self.plan)
 
     def __call__(
         self, obs: Sequence[torch.Tensor] | None, prev: Sequence[torch.Tensor] | None, action: torch.Tensor,
         info: dict[str, torch.Tensor],
     ) -> dict[str, torch.Tensor]:  # fmt: skip
-        """The features ``[E]`` (float32 or bool) from the decoded columns of s' (``obs``) and s (``prev``)."""
+        """The features ``[E]`` (float32 or bool) from the decoded columns of s' (``obs``) and s (``prev``).
+
+        The inputs are torch tensors or numpy arrays, and so are the outputs."""
         out = {}
         for name, src, j, is_bool in self.plan:
             if src == "action":
@@ -68,5 +76,5 @@ class FeaturePlan:
                 v = info[name]
             else:
                 v = (obs if src == "obs" else prev)[j]
-            out[name] = (v != 0) if is_bool else v.to(torch.float32)
+            out[name] = (v != 0) if is_bool else _float32(v)
         return out

@@ -24,7 +24,7 @@ from torchrl.envs import EnvBase
 from revolverl.envs.features import FeaturePlan
 from revolverl.envs.simulators import make_simulator
 from revolverl.envs.simulators.base import Simulator
-from revolverl.tasks.base import Task, aggregate
+from revolverl.tasks.base import Task
 
 STATS = ("episode_fitness", "episode_original_return", "episode_penalty")
 
@@ -132,8 +132,7 @@ class TaskEnv(EnvBase):
         stats = {k: zero.clone() for k in (STATS if self._has_penalty else STATS[:2])}
         self._ep = _Episodes(torch.zeros(num_envs, dtype=torch.int64, device=self.device), stats)
         self._make_specs()
-        m = task.metric
-        self._metric = (m.mode, m.scale)
+        self._metric = task.metric
         # a CPU env checks for finished episodes for free; elsewhere reset with a mask every step (no sync)
         self._sync_free = self.device.type == "cpu"
 
@@ -228,12 +227,9 @@ class TaskEnv(EnvBase):
         truncated = elapsed >= (self.limit if ep.cut is None else ep.cut)
         if step.truncated is not None:
             truncated = truncated | step.truncated
-        mode, scale = self._metric
-        value = step.metric_term.to(torch.float64)  # a no-op for every simulator here (float64 already)
-        if scale != 1.0:
-            value = value * scale
         st = ep.stats
-        st["episode_fitness"] = aggregate(mode, st["episode_fitness"], value, elapsed)
+        # the .to is a no-op for every simulator here (float64 already)
+        st["episode_fitness"] = self._metric.update(st["episode_fitness"], step.metric_term.to(torch.float64), elapsed)
         reward = step.reward  # float32 [E] on the env's device, as every simulator gives it
         st["episode_original_return"] = st["episode_original_return"] + reward
         if self._has_penalty:

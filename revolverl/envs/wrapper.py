@@ -1,10 +1,11 @@
 """Use an evolved reward outside TorchRL: a gymnasium wrapper for SB3, CleanRL and friends.
 
-The wrapped env is stepped through the task env (:class:`~revolverl.envs.task_env.TaskEnv` over
-:class:`~revolverl.envs.simulators.GymSim` of that one env), so the features, the end-goal
-metric and the reward are computed by the same code as in training. It takes the task env's lean
-path (:meth:`TaskEnv.start`, :meth:`TaskEnv.advance`: plain tensors, no TensorDict) and calls the
-program on the one step's features.
+The wrapped env is stepped by :class:`~revolverl.envs.simulators.GymSim` of that one env, and the
+features, the end-goal metric and the reward are computed by the code the task env uses: the task's
+own methods (decode, info, metric term), :class:`~revolverl.envs.features.FeaturePlan`,
+:meth:`~revolverl.tasks.base.Metric.update` and the compiled program. One env's step takes their
+numpy path (:meth:`GymSim.step_batch`, :meth:`RewardProgram.on_numpy`): torch's and TensorDict's
+per-call costs are several times a toy env's step (``bench/bench_wrapper.py``).
 """
 
 from __future__ import annotations
@@ -12,11 +13,12 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 import torch
 
 from revolverl import tasks
+from revolverl.envs.features import FeaturePlan
 from revolverl.envs.simulators.gym import GymSim
-from revolverl.envs.task_env import TaskEnv
 from revolverl.envs.transforms import RewardSpec, check_reward
 from revolverl.gp.program import RewardProgram
 from revolverl.tasks.base import Task
@@ -50,26 +52,31 @@ class EvolvedRewardWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         gym.Wrapper.__init__(self, env)
         self.task = tasks.get(task) if isinstance(task, str) else task
         self.program = program
-        self.spec_ = RewardSpec("program", program)
-        check_reward(self.spec_, self.task)
+        check_reward(RewardSpec("program", program), self.task)
         self._sim = GymSim(self.task, 1, 0, torch.device("cpu"), envs=[env])
-        self.task_env = TaskEnv(self.task, 1, features=program.used_features, sim=self._sim)
-        self._action_shape = self.task_env.action_spec.shape
-        self._used = program.used_features  # a property that walks the tree: once
-        self._dtype = self.task_env.action_spec.dtype
+        self._plan = FeaturePlan(self.task, program.used_features)
+        self._metric = self.task.metric
+        discrete = bool(self.task.discrete_actions)
+        self._dtype, self._shape = (np.int64, (1,)) if discrete else (np.float32, (1, -1))
+        self._elapsed = np.zeros(1, dtype=np.int64)
+        self._fitness = np.zeros(1)
 
     def reset(self, **kwargs: Any):
-        self.task_env.start(**kwargs)
+        self._sim.reset_envs(None, **kwargs)
+        self._elapsed, self._fitness = np.zeros(1, dtype=np.int64), np.zeros(1)
         obs, _, _, _, info = self._sim.last[0]
         return obs, info
 
     def step(self, action):
-        t = self.task_env.advance(torch.as_tensor(action, dtype=self._dtype).reshape(self._action_shape))
+        act = np.asarray(action, dtype=self._dtype).reshape(self._shape)
+        self._elapsed += 1  # in place: the step's batch is read here only
+        b = self._sim.step_batch(act, self._elapsed)
         obs, reward, terminated, truncated, info = self._sim.last[0]
-        # a program without features needs the batch shape
-        new = self.program(t.features) if self._used else self.program({}, batch_shape=(1,))
+        self._fitness = self._metric.update(self._fitness, self.task.metric_term(b), self._elapsed)
+        info_features = self.task.info_values(b) if self._plan.needs_info else {}
+        features = self._plan(b.obs.T, b.obs_prev.T, act, info_features)
         info = dict(info)
         info["original_reward"] = float(reward)
         if terminated or truncated:
-            info["episode_fitness"] = float(t.stats["episode_fitness"])
-        return obs, float(new), terminated, truncated, info
+            info["episode_fitness"] = float(self._fitness[0])
+        return obs, float(self.program.on_numpy(features)[0]), terminated, truncated, info

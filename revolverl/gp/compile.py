@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+import numpy as np
 import torch
 from deap import gp
 
@@ -221,9 +222,7 @@ class CompiledProgram:
             result = _run_torch(self.plan(device, dtype), values)
             result = make_finite(result if result.dtype == dtype else result.to(dtype)).to(torch.float32)
             return result.expand(batch_shape).contiguous() if result.shape != batch_shape else result
-        assembly = self._assembly.get(dtype)
-        if assembly is None:
-            assembly = self._assembly[dtype] = Assembly(self.plan(device, dtype), self.features, DIV_EPS, REWARD_BOUND)
+        assembly = self._assembled(dtype)
         n = batch_shape.numel()
         flat = {}
         for k, v in values.items():
@@ -235,6 +234,36 @@ class CompiledProgram:
             flat[k] = a if a.ndim == 1 else a.reshape(n)
         out = assembly(flat, n, _NP_DTYPES[dtype])
         return torch.from_numpy(out if len(batch_shape) == 1 else out.reshape(tuple(batch_shape)))
+
+    def _assembled(self, dtype: torch.dtype) -> Assembly:
+        assembly = self._assembly.get(dtype)
+        if assembly is None:
+            plan = self.plan(torch.device("cpu"), dtype)
+            assembly = self._assembly[dtype] = Assembly(plan, self.features, DIV_EPS, REWARD_BOUND)
+        return assembly
+
+    def on_numpy(self, inputs: Mapping[str, np.ndarray], n: int) -> np.ndarray:
+        """Evaluate in float32 on ``[n]`` numpy arrays: the lean path of a single env (the gymnasium wrapper).
+
+        The register machine without torch's per-call costs (several microseconds a call, more than the
+        program's arithmetic on one env); the same values as :meth:`__call__`'s CPU float32 result.
+
+        Args:
+            inputs: feature name to ``[n]`` array (bool features as bools); every used feature.
+            n: the batch size (the size of a program over no features).
+
+        Returns:
+            float32 ``[n]``, finite.
+        """
+        if self.torch_only or not self.used:
+            tensors = {k: torch.as_tensor(inputs[k]) for k in self.used if k in inputs}
+            return self(tensors, batch_shape=None if tensors else (n,)).numpy()  # a missing one: __call__'s error
+        try:
+            return self._assembled(torch.float32)(inputs, n, "float32")
+        except KeyError:
+            missing = [k for k in self.used if k not in inputs]
+            used, got = self.used, sorted(inputs)
+            raise ValueError(f"missing features {missing}; the program uses {used}, got {got}") from None
 
     def _call_numba_fast(self, inputs: Mapping[str, torch.Tensor], dtype: torch.dtype) -> torch.Tensor | None:
         """The common CPU case with few Python steps, or None to take the general path.

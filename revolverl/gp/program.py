@@ -10,6 +10,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 from deap import gp
 
@@ -165,14 +166,29 @@ class RewardProgram:
         # the compiled kernel holds a lock and device buffers: a copy compiles its own
         return {**self.__dict__, "_compiled": None}
 
+    def _kernel(self) -> CompiledProgram:
+        if self._compiled is None:
+            self._compiled = CompiledProgram(list(self.tree), self.features)
+        return self._compiled
+
     def __call__(self, inputs: Mapping[str, torch.Tensor], **kwargs) -> torch.Tensor:
         """Evaluate on a batch: ``{feature: [*B] or [*B, 1]}`` to a float32 ``[*B]`` tensor.
 
         Keyword arguments go to :meth:`CompiledProgram.__call__` (``dtype``, ``batch_shape``).
         """
-        if self._compiled is None:
-            self._compiled = CompiledProgram(list(self.tree), self.features)
-        return self._compiled(inputs, **kwargs)
+        return self._kernel()(inputs, **kwargs)
+
+    def on_numpy(self, inputs: Mapping[str, np.ndarray], n: int = 1) -> np.ndarray:
+        """Evaluate on numpy arrays ``{feature: [n]}`` to float32 ``[n]``: one env's lean path
+        (:meth:`CompiledProgram.on_numpy`), the same values as a call on tensors.
+
+        Examples:
+            >>> import numpy as np
+            >>> p = RewardProgram.from_string("mul(x, 2.0)", {"x": float})
+            >>> p.on_numpy({"x": np.array([1.5], dtype=np.float32)}).tolist()
+            [3.0]
+        """
+        return self._kernel().on_numpy(inputs, n)
 
     @property
     def used_features(self) -> list[str]:

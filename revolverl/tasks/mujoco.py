@@ -90,7 +90,7 @@ class MujocoTask(Task):
     def _layout(self):
         return _model_layout(self.env_id)
 
-    @property
+    @functools.cached_property  # read on every step (decode, info): built once from the fields
     def obs_names(self) -> list[str]:
         qpos, qvel, _ = self._layout
         names = list(qpos[self.excluded :]) + list(qvel)
@@ -115,7 +115,7 @@ class MujocoTask(Task):
             out["is_healthy"] = bool
         return out
 
-    @property
+    @functools.cached_property
     def info_keys(self) -> list[str]:
         keys = {key for key, _ in self.info_map.values()} | set(self.penalty_keys)
         if self.metric_kind == "forward":

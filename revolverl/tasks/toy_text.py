@@ -71,7 +71,7 @@ class TaxiTask(Task):
 
     def metric_term(self, b: StepBatch) -> np.ndarray:
         # Taxi terminates only on a successful drop-off
-        return np.where(b.terminated, self.max_episode_steps - b.elapsed, 0).astype(np.float64)
+        return np.where(b.terminated, float(self.max_episode_steps) - b.elapsed, 0.0)
 
 
 @register("taxi")

@@ -7,7 +7,7 @@ info (the initial x position of forward tasks) and properties such as ``is_healt
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 import gymnasium as gym
 import numpy as np
@@ -42,6 +42,10 @@ class GymSim(Simulator):
         self._obs = np.zeros((num_envs, len(task.obs_names)))
         self._info = {k: np.zeros(num_envs) for k in task.info_keys}
         self.last: list[tuple] = [None] * num_envs
+        # a state-index observation decodes by a row of the task's own decode of every state, computed
+        # once: the same values, without decode's array arithmetic on every step (Taxi: ~15 us a step)
+        n = task.obs_categories
+        self._table = task.decode(list(range(n))) if n else None
 
     def set_seed(self, seed: int) -> None:
         self._seed = int(seed)
@@ -53,26 +57,43 @@ class GymSim(Simulator):
 
     def reset(self, mask: torch.Tensor | None = None, **kwargs) -> dict[str, torch.Tensor]:
         """As :meth:`Simulator.reset`; ``kwargs`` go to each ``env.reset`` (a ``seed`` there replaces this one's)."""
-        idx = range(self.num_envs) if mask is None else np.flatnonzero(mask.cpu().numpy())
-        for i in idx:
-            seed = self._seed + i if self._needs_seed[i] else None
-            self._needs_seed[i] = False
-            raw, info = self.envs[i].reset(**{"seed": seed, **kwargs})
-            self._raw[i] = raw
-            self.last[i] = (raw, 0.0, False, False, info)
-            self._read_info(i, info)
-        self._obs = self.task.decode(self._raw)
+        self.reset_envs(None if mask is None else np.flatnonzero(mask.cpu().numpy()), **kwargs)
         n, no = self.num_envs, np.zeros(self.num_envs, dtype=bool)
         action = np.zeros(n, dtype=np.int64) if self.task.discrete_actions else np.zeros((n, self._act_dim()))
         # at a reset s and s' are the same state, the action is 0 and the info is the reset's
         b = StepBatch(self._obs, action, self._obs, np.zeros(n), no, no, self._info, self._info, np.zeros(n, int))
         return self._tensors(self.task.info_values(b))
 
+    def reset_envs(self, idx: Iterable[int] | None = None, **kwargs) -> None:
+        """Reset the gymnasium envs ``idx`` (all when None): their observations, info and :attr:`last`, no tensors."""
+        for i in range(self.num_envs) if idx is None else idx:
+            seed = self._seed + i if self._needs_seed[i] else None
+            self._needs_seed[i] = False
+            raw, info = self.envs[i].reset(**{"seed": seed, **kwargs})
+            self._raw[i] = raw
+            self.last[i] = (raw, 0.0, False, False, info)
+            self._read_info(i, info)
+        self._obs = self._decode()
+
     def _act_dim(self) -> int:
         return self.envs[0].action_space.shape[0]
 
+    def _decode(self) -> np.ndarray:
+        if self._table is None:
+            return self.task.decode(self._raw)
+        rows = self._table.take(self._raw, axis=0)  # [E, n_obs]; [E, 1, n_obs] where the indices are 1-d arrays
+        return rows if rows.ndim == 2 else rows.reshape(self.num_envs, -1)
+
     def step(self, action: torch.Tensor, elapsed: torch.Tensor) -> SimStep:
-        act = action.detach().cpu().numpy()
+        return self.sim_step(self.step_batch(action.detach().cpu().numpy(), elapsed.cpu().numpy()))
+
+    def step_batch(self, act: np.ndarray, elapsed: np.ndarray) -> StepBatch:
+        """Step every gymnasium env: the numpy transition batch, before any tensor is made.
+
+        Args:
+            act: the actions, ``[E]`` (discrete) or ``[E, n_act]``.
+            elapsed: the steps of each episode, this one included, ``[E]``.
+        """
         n = self.num_envs
         rewards, terminated, truncated = np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
         info_prev, obs_prev = {k: v.copy() for k, v in self._info.items()}, self._obs
@@ -81,10 +102,8 @@ class GymSim(Simulator):
             self.last[i] = out
             self._raw[i], rewards[i], terminated[i], truncated[i] = out[:4]
             self._read_info(i, out[4])
-        self._obs = self.task.decode(self._raw)
-        b = StepBatch(obs_prev, act, self._obs, rewards, terminated, truncated, self._info, info_prev,
-                      elapsed.cpu().numpy())  # fmt: skip
-        return self.sim_step(b)
+        self._obs = self._decode()
+        return StepBatch(obs_prev, act, self._obs, rewards, terminated, truncated, self._info, info_prev, elapsed)
 
     def sim_step(self, b: StepBatch) -> SimStep:
         """The :class:`SimStep` of a numpy transition batch: the task's metric, penalty and info features."""
