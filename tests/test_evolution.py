@@ -595,3 +595,32 @@ def test_a_multirun_through_the_submitit_launcher(tmp_path):
         assert read_journal(run / "evaluations.jsonl") and RewardProgram.load(run / "best_reward.json").key
         assert json.loads((run / "validation.json").read_text())["seeds"] == [250 + 1000 * int(run.name[-1])]
     assert list(tmp_path.glob(".submitit/*/*_log.out"))  # submitit ran the jobs, not Hydra's basic launcher
+
+
+def test_seed_programs_enter_generation_0_and_bad_entries_fail_before_training(tmp_path):
+    """gp.seed_programs: an expression, a reward file and an expr: entry are the first programs of generation 0;
+    an entry that names no program of the task fails at once with the accepted forms, and nothing trains."""
+    import revolverl
+
+    task = tasks.get("mock")
+    saved = RewardProgram.from_string("mul(velocity, 2.0)", task.features).save(tmp_path / "r.json")
+    seeds = ["add(position, velocity)", str(saved), "expr:sub(x_velocity, ctrl_0)"]
+    base = {"env": {"name": "mock"}, "algo": MOCK_ALGO, "fitness": {"seeds": 1}, "select": {"top_k": 0},
+            "evaluator": {"backend": "serial"}, "logger": {"mode": "disabled"}}  # fmt: skip
+    out = tmp_path / "run"
+    revolverl.evolve({**base, "gp": {"pop": 4, "generations": 0, "seed_programs": seeds}}, out=out, progress=False)
+    population = json.loads((out / "checkpoint.json").read_text())["population"]
+    want = [str(RewardProgram.from_string(e.removeprefix("expr:"), task.features)) for e in seeds[::2]]
+    assert [p["expression"] for p in population[:3]] == [want[0], "mul(velocity, 2.0)", want[1]]
+    assert len(population) == 4
+    assert {r.expression for r in read_journal(out / "evaluations.jsonl")} >= {want[0], want[1]}
+    bad_entries = [("original", "env 'mock' has no original program"), ("add(position, speed)", "speed"),
+                   (str(tmp_path / "no.json"), "does not exist")]  # fmt: skip
+    for entry, message in bad_entries:
+        bad = tmp_path / f"bad{len(message)}"
+        with pytest.raises(ValueError, match=rf"gp.seed_programs entry .*{re.escape(message)}.*; accepted: a prefix"):
+            revolverl.evolve({**base, "gp": {"pop": 4, "generations": 0, "seed_programs": [entry]}}, out=bad,
+                             progress=False)  # fmt: skip
+        assert not (bad / "evaluations.jsonl").exists()
+    with pytest.raises(ValueError, match=r"gp.seed_programs=\[.*\] is invalid: must be at most gp.pop=2 programs"):
+        revolverl.evolve({**base, "gp": {"pop": 2, "seed_programs": seeds}}, out=tmp_path / "many", progress=False)

@@ -243,3 +243,50 @@ def test_envs_across_processes():
         assert not torch.equal(td["observation"][0, :, 0], td["observation"][1, :, 0])
     finally:
         env.close()
+
+
+def _taxi_q(env):
+    """Q of Taxi's optimal policy, by value iteration over the env's own transition table."""
+    table = env.unwrapped.P
+    nxt, rew, done = (np.array([[table[s][a][0][i] for a in range(6)] for s in range(500)]) for i in (1, 2, 3))
+    v = np.zeros(500)
+    for _ in range(60):
+        q = rew + 0.95 * v[nxt] * ~done.astype(bool)
+        v = q.max(1)
+    return q
+
+
+@pytest.mark.parametrize("name", [n for n in PAPER_TASKS if tasks.get(n).original_program])
+def test_original_program_is_the_envs_reward(name):
+    """What gp.seed_programs=[original] seeds: the task's own reward as a program over its features gives the
+    gymnasium env's reward on every step (the wrapper's program reward against its info's original)."""
+    from revolverl.envs.wrapper import EvolvedRewardWrapper
+
+    task = tasks.get(name)
+    program = RewardProgram.from_string(task.original_program, task.features)
+    env = EvolvedRewardWrapper(task.make_gym_env(), program, task)
+    env.action_space.seed(0)
+    rng, q = np.random.default_rng(0), _taxi_q(env) if name == "taxi" else None
+    obs, _ = env.reset(seed=0)
+    got, want = [], []
+    for _ in range(4000 if name == "taxi" else 1000):
+        # Taxi: the optimal action half the time, so that deliveries, drop-offs elsewhere and illegal moves all occur
+        greedy = q is not None and rng.random() < 0.5
+        action = int(q[int(obs)].argmax()) if greedy else env.action_space.sample()
+        obs, reward, terminated, truncated, info = env.step(action)
+        got.append(reward)
+        want.append(info["original_reward"])
+        if terminated or truncated:
+            obs, _ = env.reset()
+    np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-5)
+    if name == "taxi":
+        assert {20.0, -10.0, -1.0} <= set(want)
+    assert len(set(np.round(want, 6))) > 1 or name in ("cartpole", "inverted_pendulum")  # not a constant
+
+
+def test_tasks_without_an_original_program_say_so():
+    from revolverl.api.evolve import seed_program
+
+    assert [n for n in PAPER_TASKS if not tasks.get(n).original_program] == ["bipedal_walker", "blackjack", "mock"]
+    with pytest.raises(ValueError, match=r"entry 'original': env 'blackjack' has no original program .*; accepted: a"):
+        seed_program("original", tasks.get("blackjack"))

@@ -5,6 +5,9 @@
 #   gp.shape.min_height, max_height, mut_min_height, mut_max_height, max_tree_height, const_range
 #                                     tree shape (GPConfig; ours: the paper gives no heights)
 #   gp.fidelity.kind, eta, rungs      full (the paper) | halving: successive halving (Fidelity; ours)
+#   gp.seed_programs                  programs put into generation 0: expressions, reward files or
+#                                     original (the task's own reward as a program); [] (ours; the paper's
+#                                     generation 0 is random trees only)
 defaults:
   - schema
   - _self_

@@ -67,9 +67,22 @@ class GPGroup(EvolutionConfig):
     generations, cxpb 0.8, mutpb 0.1, tournament 5, elitism 1: the paper's; ``hof_size`` ours);
     ``shape`` is :class:`~revolverl.gp.GPConfig` (the paper gives no heights or constant range);
     ``fidelity`` is :class:`~revolverl.evaluation.Fidelity` (``full`` is the paper's protocol).
+
+    Attributes:
+        seed_programs: programs put into generation 0 before the random trees (ours; the paper starts
+            from random trees only, the default ``[]``): each a prefix expression over the task's
+            features, a reward file (``best_reward.json``; ``file:`` and ``expr:`` prefixes are accepted
+            too), or ``original``, the task's own reward as a program (:attr:`Task.original_program
+            <revolverl.tasks.Task.original_program>`). At most ``pop``; a resumed run keeps its population.
     """
 
     fidelity: Fidelity = field(default_factory=Fidelity)
+    seed_programs: list[str] = field(default_factory=list)
+
+    def __post_init__(self):
+        super().__post_init__()
+        n = len(self.seed_programs)
+        check_value(n <= self.pop, "gp.seed_programs", self.seed_programs, f"at most gp.pop={self.pop} programs")
 
     def evolution(self) -> EvolutionConfig:
         """The :class:`EvolutionConfig` part (what :class:`~revolverl.gp.evolution.Evolution` takes)."""

@@ -16,12 +16,15 @@ from revolverl.api.config import EvolveConfig, load
 from revolverl.api.plan import plan_lines
 from revolverl.api.runs import make_backend, make_task, run_dir, save_config, tracker
 from revolverl.api.validation import validate
+from revolverl.envs.make import parse_reward
+from revolverl.envs.transforms import RewardSpec, check_reward
 from revolverl.evaluation import EvalResult, EvalSpec, Evaluator, search_seeds
 from revolverl.gp.evolution import Evolution, GenerationStats
 from revolverl.gp.program import RewardProgram
 from revolverl.rl import PPOConfig, algo_dict
 from revolverl.runtime import RunLock, atomic_write_text, write_csv, write_json
 from revolverl.runtime.progress import Watcher
+from revolverl.tasks.base import Task
 
 CHECKPOINTS = ("checkpoint.json", "checkpoint.prev.json")
 PROGRESS = "progress"  # the folder the workers report their frames to (revolverl.runtime.progress)
@@ -194,6 +197,43 @@ def write_outputs(
     atomic_write_text(out / "summary.md", "\n".join(lines) + "\n")
 
 
+SEED_PROGRAM_HELP = "a prefix expression over the task's features, a reward file (.json), or original"
+
+
+def seed_program(entry: str, task: Task) -> RewardProgram:
+    """The program an entry of ``gp.seed_programs`` names: an expression, a reward file or ``original``.
+
+    ``original`` is the task's own reward as a program (:attr:`Task.original_program`); ``expr:`` and
+    ``file:`` prefixes are read as in :func:`parse_reward`; a name ending in ``.json``, or of an existing
+    file, is a reward file; anything else is parsed as an expression.
+
+    Raises:
+        ValueError: the entry, why it names no program of the task, and the accepted forms.
+
+    Examples:
+        >>> from revolverl import tasks
+        >>> seed_program("original", tasks.get("hopper")).to_infix()
+        '(x_velocity + healthy_reward) - ctrl_cost'
+        >>> seed_program("mul(x_velocity, 2.0)", tasks.get("hopper")).used_features
+        ['x_velocity']
+    """
+    try:
+        if entry == "original":
+            if not task.original_program:
+                raise ValueError(f"env {task.name!r} has no original program (its features cannot state its reward)")
+            program = RewardProgram.from_string(task.original_program, task.features)
+        elif entry.startswith(("expr:", "file:")):
+            program = parse_reward(entry, task).program
+        elif entry.endswith(".json") or Path(entry).expanduser().is_file():
+            program = RewardProgram.load(Path(entry).expanduser())
+        else:
+            program = RewardProgram.from_string(entry, task.features)
+        check_reward(RewardSpec("program", program), task)
+    except ValueError as err:
+        raise ValueError(f"gp.seed_programs entry {entry!r}: {err}; accepted: {SEED_PROGRAM_HELP}") from None
+    return program
+
+
 def chosen(evo: Evolution, validation: Validation | None) -> tuple[RewardProgram, float]:
     """The program an evolve hands back and its search fitness: validation's choice, else the hall of fame's best."""
     if validation is None:
@@ -212,15 +252,18 @@ def evolve(
     if cfg.gp.fidelity.kind != "full" and not isinstance(algo, PPOConfig):
         raise ValueError(f"gp.fidelity.kind={cfg.gp.fidelity.kind} resumes PPO learners; it needs algo=ppo")
     learners = cfg.evaluator.learners(algo)  # evaluator.batch (auto: population jobs for PPO)
+    seeds = [seed_program(entry, task) for entry in cfg.gp.seed_programs]  # checked before anything trains
     out = run_dir(out, cfg.resume, CHECKPOINTS, "run directory")
     spec = EvalSpec(task=task.name, task_options=dict(cfg.env.options), task_object=task, algo=algo_dict(algo),
                     seeds=search_seeds(cfg.seed, cfg.fitness.seeds), mode=cfg.fitness.mode,
                     worst=cfg.fitness.worst, fidelity=cfg.gp.fidelity, progress=str(out / PROGRESS))  # fmt: skip
     with RunLock(out):
-        return _search(cfg, task, spec, out, progress, learners)
+        return _search(cfg, task, spec, out, progress, learners, seeds)
 
 
-def _search(cfg: EvolveConfig, task: Any, spec: EvalSpec, out: Path, progress: bool, learners: int) -> EvolveResult:
+def _search(
+    cfg: EvolveConfig, task: Any, spec: EvalSpec, out: Path, progress: bool, learners: int, seeds: list[RewardProgram]
+) -> EvolveResult:  # fmt: skip
     meta = {"task": task.name, "seed": cfg.seed}
     backend = make_backend(cfg.evaluator)  # one worker pool for the search and the validation
     evaluator = Evaluator(spec, backend, journal=out / "evaluations.jsonl", batch=learners)
@@ -250,7 +293,7 @@ def _search(cfg: EvolveConfig, task: Any, spec: EvalSpec, out: Path, progress: b
         bar = tqdm(total=cfg.gp.generations + 1, initial=evo.gen + 1, desc=f"evolve {task.name}", unit="gen",
                    disable=not progress, position=0)  # fmt: skip
         if not cfg.resume:
-            evo.initialise()
+            evo.initialise(seeds)  # gp.seed_programs first, then random trees
             evo.save(out / CHECKPOINTS[0], meta)
             log(evo.logbook[-1])
             bar.update(1)

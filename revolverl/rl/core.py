@@ -9,7 +9,8 @@ and the population trainer (:mod:`revolverl.rl.population`):
   advantages (TorchRL's ``generalized_advantage_estimate``), epochs of minibatch steps of the
   clipped loss with per-learner advantage standardisation, gradient-norm clipping and Adam
   moments (one Adam over the stacked tensors is K Adams: it is elementwise), then the
-  observation statistics' update; and the rollout's sampling (:meth:`PPOCore.act`).
+  observation statistics' update; with ``normalize_reward``, the rewards scaled first
+  (:class:`~revolverl.rl.norm.ReturnScale`); and the rollout's sampling (:meth:`PPOCore.act`).
 
 The loss is the sum of the learners' losses, so each learner's gradient is its own.
 
@@ -28,7 +29,7 @@ import torch
 from torchrl.objectives.value.functional import generalized_advantage_estimate
 
 from revolverl.rl.networks import BatchedActorCritic
-from revolverl.rl.norm import OneHot
+from revolverl.rl.norm import OneHot, ReturnScale
 
 _EPS = torch.finfo(torch.float).resolution  # ClipPPOLoss's advantage standardisation epsilon
 
@@ -135,6 +136,9 @@ class PPOCore:
         self.params = net.parameters()
         self.optim = torch.optim.Adam(self.params, lr=cfg.lr, eps=1e-5, fused=True)
         self.clip = (math.log1p(-cfg.clip_epsilon), math.log1p(cfg.clip_epsilon))
+        # algo.normalize_reward: the rewards scaled by a running std of the return (a config without it: off)
+        scaled = getattr(cfg, "normalize_reward", False)
+        self.returns = ReturnScale(net.k, cfg.gamma, cfg.reward_clip) if scaled else None
         # algo.compile: loss, backward and clipping as one graph, and the rollout's continuous sampling as
         # another. The cache is per process and shared by every core of the same shapes; a second K makes
         # the learner dimension dynamic (one more compile)
@@ -302,6 +306,8 @@ class PPOCore:
         statistics (after the update: one iteration sees one normalisation).
         """
         self.set_lr(progress)
+        if self.returns is not None:
+            reward = self.returns(reward, done)
         k, n = reward.shape[0], reward[0].numel()
         flat_obs = obs.reshape(k, n, *obs.shape[3:])
         with torch.no_grad():
@@ -332,6 +338,18 @@ class PPOCore:
             "exp_avg": [s["exp_avg"][j].detach().cpu().clone() for s in states],
             "exp_avg_sq": [s["exp_avg_sq"][j].detach().cpu().clone() for s in states],
         }
+
+    def return_stats(self, j: int) -> dict[str, float] | None:
+        """Learner ``j``'s return statistics with ``normalize_reward`` (None without): what
+        :meth:`load_return_stats` reads back."""
+        return None if self.returns is None else self.returns.state(j)
+
+    def load_return_stats(self, stats: list[dict[str, float] | None]) -> None:
+        """The learners' return statistics, one :meth:`return_stats` each (None: the learner had none)."""
+        if self.returns is not None:
+            if any(st is None for st in stats):
+                raise ValueError("algo.normalize_reward is on, but a checkpoint has no return statistics")
+            self.returns.load(stats)
 
     def load_moments(self, moments: list[dict[str, Any]]) -> None:
         """Stack the learners' Adam states (:meth:`moments`, one per learner) into the optimiser's."""

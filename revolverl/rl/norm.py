@@ -1,4 +1,4 @@
-"""Observation normalisation and index observations: the math once, for one learner or K stacked.
+"""Observation and reward normalisation, and index observations: the math once, for one learner or K stacked.
 
 Every function broadcasts over leading dims, so the modules of one learner
 (:class:`RunningNorm`, :class:`OneHotNorm`, :class:`OneHotLinear`, inside its TorchRL actor and
@@ -28,6 +28,68 @@ def merge_moments(
     new_mean = mean + delta * n / total
     new_var = (var * count + b_var * n + delta.square() * count * n / total) / total
     return new_mean, new_var, total
+
+
+class ReturnScale:
+    """Rewards divided by a running standard deviation of the discounted return, K learners at once.
+
+    What SB3's ``VecNormalize(norm_reward=True)`` and gymnasium's ``NormalizeReward`` do, on a
+    ``[K, E, T]`` batch: each sub-env's discounted return ``G = gamma * G + r`` (reset after ``done``)
+    goes on across batches; each learner's returns of the batch are merged into its running variance
+    (from mean 0, variance 1 and count ``eps``, as SB3's ``RunningMeanStd``), and the batch's rewards
+    are divided by ``sqrt(var + eps)`` of the merged statistics and clipped to ``[-clip, clip]``
+    (SB3: 10). The statistics are per learner and are what a checkpoint keeps (:meth:`state`); the
+    running returns belong to the envs' episodes and restart with them.
+
+    Args:
+        k: learners.
+        gamma: the discount of the return.
+        clip: the bound of the scaled rewards.
+        eps: added to the variance.
+
+    Examples:
+        >>> import torch
+        >>> scale = ReturnScale(1, gamma=0.5, clip=10.0)
+        >>> reward = torch.ones(1, 1, 4)  # returns 1, 1.5, 1.75, 1.875: variance 0.1123, merged into 1 (count 1e-4)
+        >>> out = scale(reward, torch.zeros(1, 1, 4, dtype=torch.bool))
+        >>> round(float(scale.var[0]), 4), round(float(out[0, 0, 0]), 4)
+        (0.1124, 2.9829)
+    """
+
+    def __init__(self, k: int, gamma: float, clip: float, eps: float = 1e-8):
+        self.gamma, self.clip, self.eps = gamma, clip, eps
+        self.mean = torch.zeros(k, dtype=torch.float64)
+        self.var = torch.ones(k, dtype=torch.float64)
+        self.count = torch.full((k,), 1e-4, dtype=torch.float64)
+        self.returns: torch.Tensor | None = None  # [K, E], from the first batch
+
+    @torch.no_grad()
+    def __call__(self, reward: torch.Tensor, done: torch.Tensor) -> torch.Tensor:
+        """The scaled rewards of a ``[K, E, T]`` batch (``done`` bool ``[K, E, T]``), in ``reward``'s dtype."""
+        r = reward.to(torch.float64)
+        g = self.returns if self.returns is not None else torch.zeros(r.shape[:2], dtype=r.dtype, device=r.device)
+        out = []
+        for t in range(r.shape[2]):
+            g = g * self.gamma + r[..., t]
+            out.append(g)
+            g = g.masked_fill(done[..., t], 0.0)
+        self.returns = g
+        flat = torch.stack(out, -1).reshape(r.shape[0], -1)
+        moments = (self.mean.to(r.device), self.var.to(r.device), self.count.to(r.device))
+        self.mean, self.var, self.count = merge_moments(*moments, flat.mean(1), flat.var(1, unbiased=False),
+                                                        flat.shape[1])  # fmt: skip
+        scaled = r * torch.rsqrt(self.var + self.eps)[:, None, None]
+        return scaled.clamp(-self.clip, self.clip).to(reward.dtype)
+
+    def state(self, j: int) -> dict[str, float]:
+        """Learner ``j``'s statistics (what :meth:`load` reads back)."""
+        return {"mean": float(self.mean[j]), "var": float(self.var[j]), "count": float(self.count[j])}
+
+    def load(self, states: list[dict[str, float]]) -> None:
+        """The learners' statistics, one :meth:`state` each (the running returns restart)."""
+        for key in ("mean", "var", "count"):
+            setattr(self, key, torch.tensor([st[key] for st in states], dtype=torch.float64))
+        self.returns = None
 
 
 class OneHot(NamedTuple):

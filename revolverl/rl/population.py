@@ -154,6 +154,7 @@ def _train(
     core = PPOCore(net, cfg)
     if resume:
         core.load_moments([ck["optim"] for ck in resume])
+        core.load_return_stats([ck.get("returns") for ck in resume])
     if k > 1 or start > 0:  # one learner from scratch goes on from its initialisation, as a single run
         torch.manual_seed(stream)
     results = (
@@ -181,7 +182,8 @@ def _train(
         res.wall_time += wall
         if until is not None:
             checkpoints.append({"model": copy.deepcopy(res.model.state_dict()), "optim": core.moments(j),
-                                "iteration": max(start, stop), "result": res.state()})  # fmt: skip
+                                "returns": core.return_stats(j), "iteration": max(start, stop),
+                                "result": res.state()})  # fmt: skip
     return results, checkpoints
 
 

@@ -50,6 +50,11 @@ class PPOConfig:
         gamma, lmbda: discount and GAE lambda (ours: 0.99, 0.95).
         clip_epsilon, entropy_coeff, critic_coeff, max_grad_norm: the PPO loss (ours: 0.2, 0, 0.5, 0.5).
         normalize_advantage, normalize_obs: standard normalisations (ours: both on).
+        normalize_reward, reward_clip: divide the trained-on rewards by a running standard deviation of
+            the discounted return and clip them to ``[-reward_clip, reward_clip]``, as SB3's
+            ``VecNormalize`` and gymnasium's ``NormalizeReward`` (:class:`~revolverl.rl.norm.ReturnScale`;
+            ours: off, the paper's setting, and 10, SB3's). It changes what the learner sees only: F_train,
+            F_post and the recorded returns stay the program's own.
         hidden, activation: the MLPs of actor and critic (ours: 64x64, tanh).
         eval_episodes: episodes of the trained policy (deterministic) for F_post (ours: the paper's
             n is not given; its Fig. 6 evaluates 100 per seed, as ``recipes/compare.py`` does).
@@ -91,6 +96,8 @@ class PPOConfig:
     max_grad_norm: float = 0.5
     normalize_advantage: bool = True
     normalize_obs: bool = True
+    normalize_reward: bool = False
+    reward_clip: float = 10.0
     hidden: tuple[int, ...] = (64, 64)
     activation: str = "tanh"
     eval_episodes: int = 10
@@ -105,7 +112,7 @@ class PPOConfig:
             self.compile = modes[self.compile.lower()]
         check_value(isinstance(self.compile, bool) or self.compile == "auto", "algo.compile", self.compile,
                     "auto, true or false")  # fmt: skip
-        positive = ("frames", "frames_per_batch", "num_envs", "num_workers", "epochs", "lr")
+        positive = ("frames", "frames_per_batch", "num_envs", "num_workers", "epochs", "lr", "reward_clip")
         check_values("algo", self, {
             **{k: (getattr(self, k) > 0, "positive") for k in positive},
             "minibatch_size": (0 < self.minibatch_size <= self.frames_per_batch, "positive and <= frames_per_batch"),
@@ -231,14 +238,17 @@ class PPOLearner:
         batch.set(("next", "episode_return"), out.reshape(reward.shape))
 
     def state_dict(self) -> dict[str, Any]:
-        """Copies of the model's and the optimiser's state (what :meth:`load_state_dict` takes)."""
-        return copy.deepcopy({"model": self.ac.state_dict(), "optim": self.core.moments(0)})
+        """Copies of the model's, the optimiser's and the return statistics' state (what :meth:`load_state_dict`
+        takes)."""
+        state = {"model": self.ac.state_dict(), "optim": self.core.moments(0), "returns": self.core.return_stats(0)}
+        return copy.deepcopy(state)
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Take over another learner's policy, critic, normalisation and optimiser state."""
+        """Take over another learner's policy, critic, normalisation, optimiser and return statistics."""
         self.ac.load_state_dict(state["model"])
         self.net.read_from(0, self.ac)
         self.core.load_moments([copy.deepcopy(state["optim"])])
+        self.core.load_return_stats([state.get("returns")])
 
     def checkpoint(self) -> dict[str, Any]:
         """Everything :meth:`restore` needs to go on training in another learner (or process).

@@ -96,6 +96,8 @@ class Task:
         env_kwargs: keyword arguments of ``gym.make``.
         prev_features: also expose the observation features of s as ``prev_<name>``.
         options: task-specific switches (e.g. ``contact_forces`` for the large derived blocks).
+        original_program: the env's own reward as a reward program over the features (prefix form), where
+            they can state it, else ``""``: what ``gp.seed_programs=[original]`` puts into generation 0.
     """
 
     name: str
@@ -106,6 +108,7 @@ class Task:
     prev_features: bool = False
     options: dict[str, Any] = field(default_factory=dict)
     description: str = ""
+    original_program: str = ""
 
     # ----- environment -----
     def make_gym_env(self, **kwargs: Any) -> gym.Env:

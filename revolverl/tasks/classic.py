@@ -47,5 +47,6 @@ def cartpole(native: bool = True, **kw) -> Task:
         env_id="CartPole-v1",
         max_episode_steps=500,
         metric=Metric("sum", 1.0, "steps balanced", (0.0, None)),
+        original_program="1.0",  # +1 on every step, the last one included
         **kw,
     )

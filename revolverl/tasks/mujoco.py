@@ -173,13 +173,14 @@ def physics_options(name: str, kw: dict) -> None:
         kw["options"] = {**kw.get("options", {}), **opts}
 
 
-def _forward(name, env_id, excluded, info_map, healthy, penalty_keys, blocks=(), **options):
+def _forward(name, env_id, excluded, info_map, healthy, penalty_keys, original, blocks=(), **options):
     physics_options(name, options)
     return MujocoTask(
         name=name,
         env_id=env_id,
         max_episode_steps=1000,
         metric=_FORWARD,
+        original_program=original,
         excluded=excluded,
         info_map=info_map,
         healthy=healthy,
@@ -191,6 +192,20 @@ def _forward(name, env_id, excluded, info_map, healthy, penalty_keys, blocks=(),
 
 _CTRL = {"ctrl_cost": ("reward_ctrl", -1.0)}
 
+# the v5 envs' own rewards over the info features, with their default weights (the costs are >= 0: ``ctrl_cost``
+# is minus the env's ``reward_ctrl``; the double pendulum's penalties are its info's, <= 0); tests/test_tasks.py
+# checks each against the env's reward
+_ORIGINAL = {
+    "ant": "sub(sub(add(x_velocity, healthy_reward), ctrl_cost), contact_cost)",
+    "half_cheetah": "sub(x_velocity, ctrl_cost)",
+    "hopper": "sub(add(x_velocity, healthy_reward), ctrl_cost)",
+    "swimmer": "sub(x_velocity, ctrl_cost)",
+    "humanoid": "sub(sub(add(mul(1.25, x_velocity), healthy_reward), ctrl_cost), contact_cost)",
+    "humanoid_standup": "add(sub(sub(uph_reward, ctrl_cost), impact_cost), 1.0)",
+    "inverted_pendulum": "healthy_reward",
+    "inverted_double_pendulum": "add(add(healthy_reward, distance_penalty), velocity_penalty)",  # penalties <= 0
+}
+
 
 @register("ant")
 def ant(derived_blocks: bool = False, **kw) -> Task:
@@ -198,7 +213,7 @@ def ant(derived_blocks: bool = False, **kw) -> Task:
     info["contact_cost"] = ("reward_contact", -1.0)
     info["healthy_reward"] = ("reward_survive", 1.0)
     return _forward(
-        "ant", "Ant-v5", 2, info, True, ("reward_ctrl", "reward_contact"), (("cfrc_ext", 78),),
+        "ant", "Ant-v5", 2, info, True, ("reward_ctrl", "reward_contact"), _ORIGINAL["ant"], (("cfrc_ext", 78),),
         derived_blocks=derived_blocks, **kw,
     )  # fmt: skip
 
@@ -206,19 +221,19 @@ def ant(derived_blocks: bool = False, **kw) -> Task:
 @register("half_cheetah")
 def half_cheetah(**kw) -> Task:
     return _forward("half_cheetah", "HalfCheetah-v5", 1, {"x_velocity": ("x_velocity", 1.0), **_CTRL}, False,
-                    ("reward_ctrl",), **kw)  # fmt: skip
+                    ("reward_ctrl",), _ORIGINAL["half_cheetah"], **kw)  # fmt: skip
 
 
 @register("hopper")
 def hopper(**kw) -> Task:
     info = {"x_velocity": ("x_velocity", 1.0), **_CTRL, "healthy_reward": ("reward_survive", 1.0)}
-    return _forward("hopper", "Hopper-v5", 1, info, True, ("reward_ctrl",), **kw)
+    return _forward("hopper", "Hopper-v5", 1, info, True, ("reward_ctrl",), _ORIGINAL["hopper"], **kw)
 
 
 @register("swimmer")
 def swimmer(**kw) -> Task:
     info = {"x_velocity": ("x_velocity", 1.0), "y_velocity": ("y_velocity", 1.0), **_CTRL}
-    return _forward("swimmer", "Swimmer-v5", 2, info, False, ("reward_ctrl",), **kw)
+    return _forward("swimmer", "Swimmer-v5", 2, info, False, ("reward_ctrl",), _ORIGINAL["swimmer"], **kw)
 
 
 _HUMANOID_BLOCKS = (("cinert", 130), ("cvel", 78), ("qfrc_actuator", 17), ("cfrc_ext", 78))
@@ -229,8 +244,8 @@ def humanoid(derived_blocks: bool = False, **kw) -> Task:
     info = {"x_velocity": ("x_velocity", 1.0), "y_velocity": ("y_velocity", 1.0), **_CTRL}
     info["contact_cost"] = ("reward_contact", -1.0)
     info["healthy_reward"] = ("reward_survive", 1.0)
-    return _forward("humanoid", "Humanoid-v5", 2, info, True, ("reward_ctrl", "reward_contact"), _HUMANOID_BLOCKS,
-                    derived_blocks=derived_blocks, **kw)  # fmt: skip
+    return _forward("humanoid", "Humanoid-v5", 2, info, True, ("reward_ctrl", "reward_contact"),
+                    _ORIGINAL["humanoid"], _HUMANOID_BLOCKS, derived_blocks=derived_blocks, **kw)  # fmt: skip
 
 
 @register("humanoid_standup")
@@ -252,6 +267,7 @@ def humanoid_standup(derived_blocks: bool = False, **kw) -> Task:
         blocks=_HUMANOID_BLOCKS,
         derived_blocks=derived_blocks,
         metric_kind="torso_height",
+        original_program=_ORIGINAL["humanoid_standup"],
         **kw,
     )
 
@@ -292,6 +308,7 @@ def inverted_pendulum(**kw) -> Task:
         excluded=0,
         info_map={"healthy_reward": ("reward_survive", 1.0)},
         metric_kind="pendulum",
+        original_program=_ORIGINAL["inverted_pendulum"],
         **kw,
     )
 
@@ -315,5 +332,6 @@ def inverted_double_pendulum(**kw) -> Task:
         info_map=info,
         double=True,
         metric_kind="pendulum",
+        original_program=_ORIGINAL["inverted_double_pendulum"],
         **kw,
     )

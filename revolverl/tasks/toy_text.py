@@ -74,6 +74,15 @@ class TaxiTask(Task):
         return np.where(b.terminated, float(self.max_episode_steps) - b.elapsed, 0.0)
 
 
+# gymnasium's Taxi reward over the features: +20 for the delivery (a drop-off that leaves the passenger at
+# the destination), -10 for a pick-up or drop-off that moves no passenger, else -1
+_DELIVERED = ("and_(and_(action_dropoff, prev_passenger_in_taxi), "
+              "and_(not_(passenger_in_taxi), eq(passenger_loc, destination)))")  # fmt: skip
+_ILLEGAL = ("or_(and_(action_pickup, not_(and_(not_(prev_passenger_in_taxi), passenger_in_taxi))), "
+            "and_(action_dropoff, not_(and_(prev_passenger_in_taxi, not_(passenger_in_taxi)))))")  # fmt: skip
+_TAXI_ORIGINAL = f"if_float({_DELIVERED}, 20.0, if_float({_ILLEGAL}, -10.0, -1.0))"
+
+
 @register("taxi")
 def taxi(native: bool = True, **kw) -> Task:
     """Taxi-v4; ``native`` (default) steps the native simulator (``TaxiSim``), ``False`` gymnasium envs."""
@@ -84,6 +93,7 @@ def taxi(native: bool = True, **kw) -> Task:
         env_id="Taxi-v4",
         max_episode_steps=200,
         metric=Metric("last", 1.0, "time limit minus steps used when the passenger is delivered, else 0", (0.0, None)),
+        original_program=_TAXI_ORIGINAL,
         **kw,
     )
 
