@@ -355,6 +355,41 @@ def test_plot_learning_curves(tmp_path):
     assert not list(tmp_path.joinpath("sub").glob(".*tmp"))  # atomic write left no temp file
 
 
+def test_comparison_figure_puts_the_question_first_and_the_seeds_beside(tmp_path):
+    """The evolved reward and the original with bands; the rest as thin lines; each seed's F_post as a point."""
+    from revolverl.analysis import comparison_row, plot_comparison
+    from revolverl.evaluation import RunRecord
+
+    rng = np.random.default_rng(3)
+    runs = []
+    for reward, gain in (("original", 0.5), ("expr:x_velocity", 1.0), ("no_penalty", 0.7), ("lisr", 0.2)):
+        for seed in range(3):
+            values = gain * RAMP + rng.normal(0, 2, FRAMES.size)
+            curve = [(int(f), float(m), 0.0, 0.0) for f, m in zip(FRAMES, values, strict=True)]
+            runs.append(RunRecord(seed=seed, reward=reward, F_post=gain * 100 + seed, curve=curve))
+    runs.append(RunRecord(seed=9, reward="lisr", error="boom"))  # a failed training is left out
+    labels = {"expr:x_velocity": "evolved: x_velocity"}
+    row = comparison_row(["original", "expr:x_velocity", "no_penalty", "lisr"], runs, labels)
+    assert list(row.main) == ["original", "evolved: x_velocity"] and list(row.others) == ["no_penalty", "lisr"]
+    assert row.finals["lisr"] == [20.0, 21.0, 22.0] and row.reference == "original"
+    out, fig = plot_comparison({"hopper: PPO": row}, tmp_path / "c.png", return_fig=True)
+    main, other, finals = fig.axes
+    _check_png(out, fig, "training frames", "training fitness M", ["original (n=3)", "evolved: x_velocity (n=3)"])
+    assert len(main.collections) == 2  # a band for each of the two
+    assert len(other.collections) == 0 and len(other.get_lines()) == 3  # two means and the original's, no band
+    from matplotlib.collections import PathCollection
+
+    points = [c for c in finals.collections if isinstance(c, PathCollection)]  # the scatters, not the mean bars
+    assert [len(c.get_offsets()) for c in points] == [3, 3, 3, 3]
+    assert sorted(points[3].get_offsets()[:, 1].tolist()) == [20.0, 21.0, 22.0]
+    assert [t.get_text() for t in finals.get_xticklabels()] == ["original", "evolved: x_velocity", "no_penalty", "lisr"]
+    long = row._replace(finals={"evolved: " + "x" * 30: [1.0]})
+    _, fig = plot_comparison({"hopper": long}, tmp_path / "long.png", return_fig=True)
+    assert [t.get_text() for t in fig.axes[-1].get_xticklabels()] == ["evolved: " + "x" * 13 + "..."]
+    with pytest.raises(ValueError, match="rows is empty"):
+        plot_comparison({}, tmp_path / "none.png")
+
+
 def test_plot_violins_tac_and_paths(tmp_path):
     rng = np.random.default_rng(1)
     costs = {"original": rng.gamma(2.0, 1.0, 300), "evolved": rng.gamma(3.0, 0.5, 300), "no_ctrl": np.zeros(5)}

@@ -3,6 +3,7 @@
 Plain functions over arrays and files a run wrote; nothing here imports hydra or trains anything.
 """
 
+from revolverl.analysis.comparison_figure import ComparisonRow, comparison_row, plot_comparison
 from revolverl.analysis.curves import (
     CurveBand,
     align_curves,
@@ -41,11 +42,13 @@ __all__ = [
     "TABLE2_ENVS",
     "TABLE2_METHODS",
     "TAC_METHODS",
+    "ComparisonRow",
     "ConfidenceInterval",
     "CurveBand",
     "PermutationResult",
     "align_curves",
     "bootstrap_ci",
+    "comparison_row",
     "curve_band",
     "episodic_stability",
     "final_performance",
@@ -55,6 +58,7 @@ __all__ = [
     "moving_average",
     "paired_permutation_test",
     "permutation_test",
+    "plot_comparison",
     "plot_curve_panels",
     "plot_generations",
     "plot_learning_curves",

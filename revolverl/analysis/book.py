@@ -22,9 +22,10 @@ from typing import Any
 import numpy as np
 from omegaconf import OmegaConf
 
+from revolverl.analysis.comparison_figure import comparison_row, plot_comparison
 from revolverl.analysis.plots import plot_curve_panels, plot_tac, plot_violins
 from revolverl.analysis.stats import PERMUTATIONS
-from revolverl.analysis.summary import ci_dict, fmt_ci, markdown, summarize, table2, training_curve
+from revolverl.analysis.summary import ci_dict, fmt_ci, markdown, summarize, table2
 from revolverl.evaluation.records import RunRecord, read_journal
 from revolverl.rl.curves import THRESHOLD
 from revolverl.runtime.files import atomic_write_text, write_json
@@ -274,16 +275,6 @@ def write_tables(folder: str | Path) -> dict[str, Any]:
     return data
 
 
-def _curves(cfg: dict[str, Any], runs: list[RunRecord], labels: dict[str, str]) -> dict[str, list]:
-    out = {}
-    for r in map(str, cfg["rewards"]):
-        curves = [training_curve(x) for x in runs if x.reward == r and x.error is None]
-        curves = [c for c in curves if c[0].size >= 2]
-        if curves:
-            out[labels.get(r, r)] = curves
-    return out
-
-
 def result_figures(folder: str | Path, bounds: tuple[float | None, float | None] | None = None) -> list[Path]:
     """The PNGs of a result folder (learning curves per learner in panels, TAC, penalty violins, ablation)."""
     folder = Path(folder)
@@ -291,19 +282,12 @@ def result_figures(folder: str | Path, bounds: tuple[float | None, float | None]
     loaded = {n: comparison_runs(folder / n) for n in COMPARISONS if n in data}
     env = data.get("env") or data["result"]
     written = []
-    # the env in each panel's title: a y label with it is cut off for long env names
-    panels = {f"{env}: {COMPARISONS[n]}": _curves(*loaded[n], labels) for n in loaded}
-    panels = {k: v for k, v in panels.items() if v}
-    if panels:
-        written.append(
-            plot_curve_panels(
-                panels,
-                folder / "learning_curves.png",
-                bounds=bounds,
-                smooth=5,
-                ylabel="training fitness M (smoothed over 5 episodes)",
-            )
-        )
+    # one row per learner: the evolved reward against the original, the rest beside, the finals per seed
+    rows = {f"{env}: {COMPARISONS[n]}": comparison_row(c["rewards"], runs, labels) for n, (c, runs) in loaded.items()}
+    rows = {k: v for k, v in rows.items() if v.main}
+    if rows:
+        ylabel = "training fitness M (smoothed over 5 episodes)"
+        written.append(plot_comparison(rows, folder / "learning_curves.png", bounds=bounds, smooth=5, ylabel=ylabel))
     if "compare" in data:
         tacs = {s["label"]: s["tac"] for s in data["compare"]["rewards"].values()}
         written.append(

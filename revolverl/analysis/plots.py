@@ -71,8 +71,8 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int, return_fig:
     return (out, fig) if return_fig else out
 
 
-def _colors(n: int) -> list[Any]:
-    # tab10 while it lasts, then a continuous map so many rewards stay distinguishable
+def colors_for(n: int) -> list[Any]:
+    """``n`` distinguishable colours: tab10 while it lasts, then a continuous map."""
     if n <= 10:
         return [f"C{i}" for i in range(n)]
     from matplotlib import colormaps
@@ -97,7 +97,7 @@ def _non_empty(mapping: Mapping[str, Any], what: str) -> None:
 Bounds = tuple[float | None, float | None] | None
 
 
-def _draw_curves(
+def draw_curves(
     ax: Any,
     curves_by_reward: Mapping[str, Sequence[Curve]],
     confidence: float,
@@ -105,12 +105,17 @@ def _draw_curves(
     smooth: int,
     bounds: Bounds,
     level: float | None,
+    colors: Sequence[Any] | None = None,
+    bands: bool = True,
 ) -> None:
+    """On ``ax``: each reward's mean curve over seeds and, with ``bands``, its confidence band (a t-band
+    clipped to ``bounds``); a line at ``level``; the legend. ``colors``: one per reward (default tab10)."""
     low_b, high_b = bounds if bounds is not None else (None, None)
-    for color, (name, curves) in zip(_colors(len(curves_by_reward)), curves_by_reward.items(), strict=True):
+    colors = colors_for(len(curves_by_reward)) if colors is None else colors
+    for color, (name, curves) in zip(colors, curves_by_reward.items(), strict=True):
         band = curve_band(curves, confidence=confidence, n_points=n_points, smooth=smooth)
-        ax.plot(band.frames, band.mean, color=color, label=f"{name} (n={len(curves)})")
-        if np.isfinite(band.low).any():  # a t-band can leave the metric's range: clip it to the range
+        ax.plot(band.frames, band.mean, color=color, label=f"{name} (n={len(curves)})", linewidth=1.5 if bands else 1)
+        if bands and np.isfinite(band.low).any():  # a t-band can leave the metric's range: clip it to the range
             lo = np.clip(band.low, low_b, high_b) if bounds is not None else band.low
             hi = np.clip(band.high, low_b, high_b) if bounds is not None else band.high
             ax.fill_between(band.frames, lo, hi, color=color, alpha=0.25, linewidth=0)
@@ -216,7 +221,7 @@ def plot_curve_panels(
     axes = fig.subplots(1, len(panels), squeeze=False)[0]
     for ax, (title, curves) in zip(axes, panels.items(), strict=True):
         _non_empty(curves, f"panel {title!r}")
-        _draw_curves(ax, curves, confidence, n_points, smooth, bounds, level)
+        draw_curves(ax, curves, confidence, n_points, smooth, bounds, level)
         ax.set_xlabel(xlabel)
         ax.set_title(f"{title} (mean ± {confidence:.0%} CI)")
     axes[0].set_ylabel(ylabel)
@@ -266,7 +271,7 @@ def plot_violins(
         if arr.size == 0:
             raise ValueError(f"reward {name!r} has no finite values to plot")
         data.append(arr)
-    colors = _colors(len(data))
+    colors = colors_for(len(data))
     fig = new_figure(figsize)
     ax = fig.add_subplot()
     pos = np.arange(1, len(data) + 1)
@@ -331,7 +336,7 @@ def plot_tac(
     """
     _non_empty(tac_by_reward, "tac_by_reward")
     names = list(tac_by_reward)
-    colors = _colors(len(names))
+    colors = colors_for(len(names))
     fig = new_figure(figsize)
     ax = fig.add_subplot()
     for i, (name, value) in enumerate(tac_by_reward.items()):

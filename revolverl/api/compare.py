@@ -12,13 +12,14 @@ from tqdm import tqdm
 
 from revolverl import baselines
 from revolverl.analysis import (
+    comparison_row,
     markdown,
+    plot_comparison,
     plot_learning_curves,
     plot_tac,
     plot_violins,
     reward_label,
     summarize,
-    training_curve,
 )
 from revolverl.api.config import CompareConfig, load
 from revolverl.api.runs import make_backend, make_task, run_dir, save_config, tracker
@@ -129,11 +130,12 @@ def _compare(cfg: CompareConfig, task: Task, rewards: list[str], spec: EvalSpec,
 def _plots(out: Path, task: Task, rewards: list[str], runs: list[RunRecord], summary: dict) -> None:
     labels = {r: reward_label(r) for r in rewards}
     ok = [r for r in runs if r.error is None]
-    curves = {labels[r]: [training_curve(x) for x in ok if x.reward == r] for r in rewards}
-    curves = {k: [c for c in v if c[0].size >= 2] for k, v in curves.items()}
-    if any(curves.values()):
-        plot_learning_curves({k: v for k, v in curves.items() if v}, out / "learning_curves.png",
-                             title=f"{task.name}: training fitness", bounds=task.metric.bounds)  # fmt: skip
+    row = comparison_row(rewards, runs, labels)
+    if row.main:  # the rewards against the original; without either (baselines only), curves on one axis
+        plot_comparison({task.name: row}, out / "learning_curves.png", bounds=task.metric.bounds)
+    elif row.others:
+        plot_learning_curves(row.others, out / "learning_curves.png", title=f"{task.name}: training fitness",
+                             bounds=task.metric.bounds)  # fmt: skip
     plot_tac({s["label"]: s["tac"] for s in summary.values()}, out / "tac.png", title=f"{task.name}: TAC per reward")
     costs = {labels[r]: [c for x in ok if x.reward == r for c in x.episodes.get("penalty", [])] for r in rewards}
     if task.has_penalty and any(costs.values()):
