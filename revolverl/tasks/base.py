@@ -75,7 +75,7 @@ class Metric:
         if self.mode not in METRIC_MODES:
             raise ValueError(f"metric mode {self.mode!r}; accepted: {list(METRIC_MODES)}")
 
-    def update(self, prev, term, count):
+    def update(self, prev: Any, term: Any, count: Any) -> Any:
         """M after one more step: ``prev`` updated by the step's metric ``term``, ``count`` steps so far, this
         one included. On floats, numpy arrays and tensors alike (the task env's and the wrapper's)."""
         return aggregate(self.mode, prev, term if self.scale == 1.0 else term * self.scale, count)
