@@ -14,3 +14,7 @@ PYTHONPATH=/tmp/parity_src PARITY_COMMIT=6f984cc4175be42c67e150382d2b89861fe79a8
 PYTHONPATH=/tmp/parity_src PARITY_COMMIT=6f984cc4175be42c67e150382d2b89861fe79a8e .venv/bin/python \
   /tmp/parity_src/bench/bench_parity.py --task hopper --frames 200000 --seeds 700-702 --episodes 10 \
   --variants ours_normal,ours_1env --out docs/results/ppo_parity/hopper_200k_screen
+# then the constant rate, SB3's distribution and no observation normalisation together (a variant of the snapshot)
+PYTHONPATH=/tmp/parity_src PARITY_COMMIT=6f984cc4175be42c67e150382d2b89861fe79a8e .venv/bin/python \
+  /tmp/parity_src/bench/bench_parity.py --task hopper --frames 200000 --seeds 700-704 --episodes 10 \
+  --variants ours_normal_no_norm_no_anneal --out docs/results/ppo_parity/hopper_200k_screen
