@@ -1,8 +1,9 @@
 """The parity bench's experiments (``bench/bench_parity.py``): patches of the library in this process only.
 
 None of them is a library option: each changes one setting the library does not expose (the policy's
-distribution, its log-std start, a squashed policy's greedy action), inside a ``with`` block, and
-restores it after. ``tests/test_parity.py`` checks each.
+log-std start, a squashed policy's greedy action), inside a ``with`` block, and restores it after.
+``tests/test_parity.py`` checks each. (The unsquashed Normal policy was one, until it became
+``algo.dist=normal``.)
 """
 
 from __future__ import annotations
@@ -13,50 +14,9 @@ from collections.abc import Iterator
 import torch
 from torchrl.modules import TanhNormal
 
-from revolverl.envs.task_env import TaskEnv
 from revolverl.rl import networks, ppo
 
-__all__ = ["clipped_loc_greedy", "log_std_start", "normal_policy"]
-
-
-class _ClippedNormal(torch.distributions.Independent):
-    """EXPERIMENT: SB3's continuous policy: an unsquashed diagonal Normal; the env clips its actions."""
-
-    def __init__(self, loc: torch.Tensor, scale: torch.Tensor):
-        super().__init__(torch.distributions.Normal(loc, scale, validate_args=False), 1, validate_args=False)
-
-    @property
-    def deterministic_sample(self) -> torch.Tensor:
-        return self.base_dist.loc  # the mean; the env clips it (SB3: predict(deterministic=True) clips)
-
-
-@contextlib.contextmanager
-def normal_policy() -> Iterator[None]:
-    """EXPERIMENT: our PPO with an unsquashed Normal policy and env-side clipping, in this process only."""
-    dist0, sample0, step0 = networks.action_dist, networks.BatchedActorCritic.sample, TaskEnv._step
-
-    def action_dist(discrete, out, scale, low, high):
-        return dist0(discrete, out, scale, low, high) if discrete else _ClippedNormal(out, scale)
-
-    def sample(self, obs, noise=None):
-        if self.discrete:
-            return sample0(self, obs, noise)
-        dist = self.dist(self.norm(obs))
-        normal = dist.base_dist
-        action = (torch.randn_like(normal.loc) if noise is None else noise) * normal.scale + normal.loc
-        return action, dist.log_prob(action)
-
-    def step(self, tensordict):  # the stored action stays unclipped; the simulator gets it clipped
-        space = self.action_spec.space
-        tensordict = tensordict.clone(False)
-        tensordict.set("action", tensordict.get("action").clamp(space.low, space.high))
-        return step0(self, tensordict)
-
-    networks.action_dist, networks.BatchedActorCritic.sample, TaskEnv._step = action_dist, sample, step
-    try:
-        yield
-    finally:
-        networks.action_dist, networks.BatchedActorCritic.sample, TaskEnv._step = dist0, sample0, step0
+__all__ = ["clipped_loc_greedy", "log_std_start"]
 
 
 @contextlib.contextmanager

@@ -21,11 +21,13 @@ Variants (``--variants``, comma-separated; ``--list`` prints them):
   unsquashed Normal, log-std 0, clipped actions, greedy = the clipped mean), trained on the task's
   gymnasium env through :func:`revolverl.rl.sb3.gym_env` (its reward is the env's own); evaluated through
   :class:`revolverl.rl.sb3.SB3Policy`.
-* ``ours``: ``PPOConfig()``'s defaults; the others change one setting of it (or several, named).
-* ``*normal*``: EXPERIMENT, not a library option: the policy is an unsquashed Normal with the
-  actions clipped to the bounds by the env (stored unclipped, as SB3 and CleanRL do) and the greedy
-  action its mean, by patching ``revolverl.rl.networks`` and ``TaskEnv._step`` in this process only
-  (the patches: ``bench/_parity_experiments.py``).
+* ``ours``: ``PPOConfig()``'s defaults at the record's commit (``settings`` of each record); the others
+  change settings of it, named.
+* ``*normal*``: ``algo.dist=normal``: an unsquashed Normal policy, its actions clipped to the bounds by
+  the env (stored unclipped, as SB3 and CleanRL do), the greedy action its mean. Records made before it
+  was a library option (``settings.dist``: ``normal (experiment)``) patched the same computation in;
+  the option equals that patch bit for bit (Hopper, 6,144 frames, ``docs/results/ppo_parity/README.md``).
+* ``*tanh*``: ``algo.dist=tanh_normal``; ``*anneal*``/``*no_anneal*``: ``algo.anneal_lr`` on/off.
 * ``*logstd<v>*``: EXPERIMENT: the policy's log-std starts at ``v`` (ours: 0).
 * ``ours_in_phase``: all training sub-envs start together (``stagger_starts=False``, the learner before
   the fix; the Swimmer diagnosis in ``docs/results/ppo_parity/README.md`` called it ``ours``, and the
@@ -52,28 +54,33 @@ from typing import Any
 
 import numpy as np
 import torch
-from _parity_experiments import clipped_loc_greedy, log_std_start, normal_policy  # bench/ is the script's folder
+from _parity_experiments import clipped_loc_greedy, log_std_start  # bench/ is the script's folder
 
 from revolverl.analysis.stats import seed_permutation_test
 
-# one variant: PPOConfig overrides and the experiment's patches (``dist``: tanh or normal; ``log_std``)
+# one variant: PPOConfig overrides (``algo``) and an experiment's patch (``log_std``). _OLD: the learner's
+# defaults before issue 34 changed them, the screens' and the first tables' ``ours``; each screen variant
+# changes settings of it, named explicitly, so that a name keeps its meaning when the defaults move
+_OLD = {"dist": "tanh_normal", "anneal_lr": True}
 VARIANTS: dict[str, dict[str, Any]] = {
     "sb3": {"learner": "sb3"},
     "ours": {},
-    "ours_1env": {"algo": {"num_envs": 1}},
-    "ours_2env": {"algo": {"num_envs": 2}},
-    "ours_4env": {"algo": {"num_envs": 4}},
-    "ours_8env": {"algo": {"num_envs": 8}},
-    "ours_no_norm": {"algo": {"normalize_obs": False}},
-    "ours_no_anneal": {"algo": {"anneal_lr": False}},
-    "ours_normal": {"dist": "normal"},
-    "ours_logstd-0.5": {"log_std": -0.5},
-    "ours_logstd0.5": {"log_std": 0.5},
-    "ours_normal_1env": {"dist": "normal", "algo": {"num_envs": 1}},
-    "ours_normal_no_norm_no_anneal": {"dist": "normal", "algo": {"normalize_obs": False, "anneal_lr": False}},
-    "ours_in_phase": {"algo": {"stagger_starts": False}},
-    "ours_1env_no_norm": {"algo": {"num_envs": 1, "normalize_obs": False}},
-    "ours_sb3like": {"dist": "normal", "algo": {"num_envs": 1, "normalize_obs": False, "anneal_lr": False}},
+    "ours_tanh_anneal": {"algo": _OLD},
+    "ours_1env": {"algo": {**_OLD, "num_envs": 1}},
+    "ours_2env": {"algo": {**_OLD, "num_envs": 2}},
+    "ours_4env": {"algo": {**_OLD, "num_envs": 4}},
+    "ours_8env": {"algo": {**_OLD, "num_envs": 8}},
+    "ours_no_norm": {"algo": {**_OLD, "normalize_obs": False}},
+    "ours_no_anneal": {"algo": {**_OLD, "anneal_lr": False}},
+    "ours_normal": {"algo": {**_OLD, "dist": "normal"}},
+    "ours_logstd-0.5": {"algo": _OLD, "log_std": -0.5},
+    "ours_logstd0.5": {"algo": _OLD, "log_std": 0.5},
+    "ours_normal_1env": {"algo": {**_OLD, "dist": "normal", "num_envs": 1}},
+    "ours_normal_no_norm_no_anneal": {"algo": {"dist": "normal", "normalize_obs": False, "anneal_lr": False}},
+    "ours_normal_no_anneal": {"algo": {"dist": "normal", "anneal_lr": False}},
+    "ours_in_phase": {"algo": {**_OLD, "stagger_starts": False}},
+    "ours_1env_no_norm": {"algo": {**_OLD, "num_envs": 1, "normalize_obs": False}},
+    "ours_sb3like": {"algo": {"dist": "normal", "num_envs": 1, "normalize_obs": False, "anneal_lr": False}},
 }
 
 
@@ -119,10 +126,8 @@ def train_ours(task_name: str, variant: dict[str, Any], seed: int, frames: int, 
     task = tasks.get(task_name)
     # eager, as every committed result (algo.compile changes the floats by ~1e-7, so a seed's whole run)
     cfg = PPOConfig(frames=frames, eval_episodes=episodes, **{"compile": False, **variant.get("algo", {})})
-    normal = variant.get("dist", "tanh") == "normal"
+    normal = cfg.dist == "normal"
     with contextlib.ExitStack() as stack:
-        if normal:
-            stack.enter_context(normal_policy())
         if "log_std" in variant:
             stack.enter_context(log_std_start(float(variant["log_std"])))
         t0 = time.perf_counter()
@@ -142,7 +147,6 @@ def train_ours(task_name: str, variant: dict[str, Any], seed: int, frames: int, 
         F_post_sampled=float(np.mean(sampled["fitness"])), F_train=record.F_train,
         F_post_clip=None if clip is None else float(np.mean(clip)), final_std=std, wall_time=wall,
         settings={**{k: v for k, v in vars(cfg).items() if k != "hidden"}, "hidden": list(cfg.hidden),
-                  "dist": "normal (experiment)" if normal else "tanh_normal",
                   "log_std_init": float(variant.get("log_std", 0.0)),
                   **source()},
         post_fitness=[float(x) for x in record.episodes["fitness"]],

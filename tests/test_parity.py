@@ -40,37 +40,6 @@ def test_summary_table_and_the_parity_table(tmp_path):
     assert "| swimmer | 50,000 | 3 / 3 | not finished: fewer than 5 seeds |" in unfinished
 
 
-def test_normal_policy_patch_clips_in_the_env_and_restores():
-    from torchrl.modules import TanhNormal
-
-    from revolverl import tasks
-    from revolverl.envs.make import make_env
-    from revolverl.envs.task_env import TaskEnv
-    from revolverl.rl import networks
-
-    step0 = TaskEnv._step
-    task = tasks.get("swimmer")  # actions in [-1, 1]; the original reward has a control cost
-    loc, scale = torch.full((1, 2), 5.0), torch.ones(1, 2)
-
-    def step(action: float) -> tuple[torch.Tensor, float]:
-        env = make_env(task, "original", num_envs=1, seed=3)
-        td = env.reset()
-        td.set("action", torch.full((1, 2), action))
-        out = env.step(td)
-        env.close()
-        assert torch.all(out.get("action") == action)  # the stored action is what the policy chose
-        return out.get(("next", "observation")), float(out.get(("next", "reward")))
-
-    assert step(100.0)[1] != step(1.0)[1]  # unpatched, the control cost reads the unclipped action
-    with parity.normal_policy():
-        dist = networks.action_dist(0, loc, scale, None, None)
-        assert torch.equal(dist.deterministic_sample, loc)  # the mean, unsquashed
-        (obs_far, r_far), (obs_bound, r_bound) = step(100.0), step(1.0)
-        assert torch.equal(obs_far, obs_bound) and r_far == r_bound  # the env clips to the bound
-    assert TaskEnv._step is step0
-    assert isinstance(networks.action_dist(0, loc, scale, -torch.ones(1), torch.ones(1)), TanhNormal)
-
-
 def test_clipped_loc_greedy():
     from revolverl.rl import networks
 

@@ -229,15 +229,22 @@ def test_population_and_halving_resume_on_cuda():
 
 
 @pytest.mark.parametrize(
-    "name, reward",
-    [("cartpole", "expr:add(mul(pole_angle, -3.0), 1.0)"), ("taxi", "original"), ("hopper", "no_penalty")],
+    "name, reward, dist",
+    [
+        ("cartpole", "expr:add(mul(pole_angle, -3.0), 1.0)", "tanh_normal"),
+        ("taxi", "original", "tanh_normal"),
+        ("hopper", "no_penalty", "tanh_normal"),
+        ("hopper", "original", "normal"),
+    ],
 )
-def test_population_of_one_is_a_single_run_bit_for_bit(name, reward):
+def test_population_of_one_is_a_single_run_bit_for_bit(name, reward, dist):
     """K = 1 of the population trainer and PPOLearner (the collector path) run the same core on the same
     stream: the same weights, training episodes (F_train) and evaluation episodes (F_post), the staggered
     starts and the cut episodes left out of F_train included (5 x 256 frames: past Taxi's 200-step limit)."""
     task = tasks.get(name)
-    cfg = PPOConfig(frames=5 * 256, frames_per_batch=256, num_envs=4, minibatch_size=64, epochs=2, entropy_coeff=0.01)
+    cfg = PPOConfig(
+        frames=5 * 256, frames_per_batch=256, num_envs=4, minibatch_size=64, epochs=2, entropy_coeff=0.01, dist=dist
+    )
     (pop,) = train_population(task, [reward], cfg, seeds=[7])
     single = train(task, reward, cfg, seed=7)
     assert pop.frames == single.frames == cfg.frames and pop.train_fitness  # some episodes ended

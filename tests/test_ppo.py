@@ -18,7 +18,7 @@ from revolverl.envs import make_env
 from revolverl.evaluation import combine, run_seed
 from revolverl.rl import PPOConfig, evaluate, train
 from revolverl.rl.core import PPOCore
-from revolverl.rl.networks import BatchedActorCritic, make_actor_critic
+from revolverl.rl.networks import BatchedActorCritic, action_dist, make_actor_critic
 from revolverl.rl.norm import RunningNorm
 
 
@@ -29,13 +29,24 @@ def _ordered(ac):
     return out + ([] if ac.discrete else [ac.policy_body[1].state_independent_scale])
 
 
-@pytest.mark.parametrize("name, entropy", [("hopper", 0.0), ("cartpole", 0.01), ("taxi", 0.01)])
-def test_core_loss_equals_clip_ppo_loss(name, entropy):
-    """PPOCore's loss of one learner (K = 1) and its gradients are TorchRL's ClipPPOLoss on the same modules."""
+@pytest.mark.parametrize(
+    "name, entropy, dist",
+    [
+        ("hopper", 0.0, "tanh_normal"),
+        ("hopper", 0.01, "normal"),
+        ("cartpole", 0.01, "tanh_normal"),
+        ("taxi", 0.01, "tanh_normal"),
+    ],
+)
+def test_core_loss_equals_clip_ppo_loss(name, entropy, dist):
+    """PPOCore's loss of one learner (K = 1) and its gradients are TorchRL's ClipPPOLoss on the same modules
+    (a Normal policy's entropy exact, as ClipPPOLoss takes it)."""
     torch.manual_seed(0)  # the data, not the tests run before in this worker, decide the summation-order noise
     task = tasks.get(name)
     env = make_env(task, "original", num_envs=4, seed=0)
-    ac = make_actor_critic(task.obs_dim, env.action_spec, task.discrete_actions, obs_categories=task.obs_categories)
+    ac = make_actor_critic(
+        task.obs_dim, env.action_spec, task.discrete_actions, obs_categories=task.obs_categories, dist=dist
+    )
     if task.obs_categories:
         ac.norm.update(torch.randint(0, 50, (100, 1)))
     else:
@@ -49,7 +60,7 @@ def test_core_loss_equals_clip_ppo_loss(name, entropy):
     ref = ClipPPOLoss(ac.actor, ac.critic, entropy_bonus=entropy > 0, entropy_coeff=entropy, critic_coeff=0.5,
                       loss_critic_type="l2", normalize_advantage=True)  # fmt: skip
     net = BatchedActorCritic([ac])
-    core = PPOCore(net, PPOConfig(entropy_coeff=entropy))
+    core = PPOCore(net, PPOConfig(entropy_coeff=entropy, dist=dist))
     inputs = [data.get(k) for k in ("action", "action_log_prob")]
     inputs += [data.get(k).squeeze(-1) for k in ("advantage", "value_target")]
 
@@ -113,10 +124,11 @@ def test_index_observation_networks_are_those_of_its_one_hot():
         make_actor_critic(n, spec, 6, obs_categories=7)
 
 
-def test_collector_policy_is_the_actor():
+@pytest.mark.parametrize("dist", ["tanh_normal", "normal"])
+def test_collector_policy_is_the_actor(dist):
     task = tasks.get("hopper")
     env = make_env(task, "original", num_envs=3, seed=0)
-    ac = make_actor_critic(task.obs_dim, env.action_spec, 0)
+    ac = make_actor_critic(task.obs_dim, env.action_spec, 0, dist=dist)
     td = env.reset()
     from torchrl.envs import ExplorationType, set_exploration_type
 
@@ -134,6 +146,7 @@ def test_collector_policy_is_the_actor():
         ({"frames": -5}, "algo.frames=-5"),
         ({"minibatch_size": 4096}, "algo.minibatch_size=4096"),
         ({"frames_per_batch": 1000, "num_envs": 16}, "multiple of"),
+        ({"dist": "beta"}, "algo.dist='beta' is invalid: must be normal or tanh_normal"),
     ],
 )
 def test_bad_ppo_config(kwargs, message):
@@ -334,7 +347,8 @@ def test_compiled_step_matches_the_eager_one(name):
         torch.testing.assert_close(a, b, rtol=0, atol=1e-5)
 
 
-def test_sample_draws_what_dist_sample_draws_and_compiles_to_the_same_draws():
+@pytest.mark.parametrize("dist", ["tanh_normal", "normal"])
+def test_sample_draws_what_dist_sample_draws_and_compiles_to_the_same_draws(dist):
     """``BatchedActorCritic.sample`` gives ``dist.sample()``'s bits; the compiled rollout step, the same draws.
 
     Under ``algo.compile`` the rollout's continuous sampling is a compiled graph; its noise comes from
@@ -343,20 +357,20 @@ def test_sample_draws_what_dist_sample_draws_and_compiles_to_the_same_draws():
     task = tasks.get("hopper")
     spec = make_env(task, num_envs=4).action_spec
     torch.manual_seed(0)
-    net = BatchedActorCritic([make_actor_critic(task.obs_dim, spec, 0) for _ in range(2)])
+    net = BatchedActorCritic([make_actor_critic(task.obs_dim, spec, 0, dist=dist) for _ in range(2)])
     obs = 3 * torch.randn(2, 5, task.obs_dim)
     net.update_norm(obs)
     with torch.no_grad():
         torch.manual_seed(1)
-        dist = net.dist(net.norm(obs))
-        want = dist.sample()
-        want_log_prob = dist.log_prob(want)
+        policy = net.dist(net.norm(obs))
+        want = policy.sample()
+        want_log_prob = policy.log_prob(want)
         torch.manual_seed(1)
         got, got_log_prob = net.sample(obs)
     assert torch.equal(got, want) and torch.equal(got_log_prob, want_log_prob)
     acts = {}
     for compiled in (False, True):
-        core = PPOCore(net, PPOConfig(frames_per_batch=64, num_envs=4, minibatch_size=32, compile=compiled))
+        core = PPOCore(net, PPOConfig(frames_per_batch=64, num_envs=4, minibatch_size=32, compile=compiled, dist=dist))
         torch.manual_seed(2)
         acts[compiled] = core.act(obs)
         assert acts[compiled][0].shape == (2, 5, spec.shape[-1]) and acts[compiled][1].shape == (2, 5)
@@ -404,3 +418,31 @@ def test_the_episodes_a_staggered_start_cut_short_are_left_out_of_f_train(popula
         assert res.frames == 5 * 1024 and len(res.train_returns) == counts[stagger]
         assert sum(1 for row in res.curve if not math.isnan(row[1])) == (2 if stagger else 1)  # batches 4 and 5
     assert counts == {True: 2, False: 4}
+
+
+def test_a_normal_policy_acts_out_of_bounds_and_the_env_clips():
+    """``algo.dist=normal``: greedy action ``loc``, samples beyond the bounds; the task env clips them (the
+    simulator and the control cost see the bound) and keeps the policy's action in the rollout."""
+    from torchrl.modules import IndependentNormal, TanhNormal
+
+    task = tasks.get("swimmer")  # actions in [-1, 1]; the original reward has a control cost
+    loc, scale = torch.full((1, 2), 5.0), torch.ones(1, 2)
+    normal = action_dist(0, loc, scale, -torch.ones(2), torch.ones(2), squash=False)
+    assert isinstance(normal, IndependentNormal) and torch.equal(normal.deterministic_sample, loc)
+    assert isinstance(action_dist(0, loc, scale, -torch.ones(2), torch.ones(2)), TanhNormal)
+
+    def step(action: float) -> tuple[torch.Tensor, float]:
+        env = make_env(task, "original", num_envs=1, seed=3)
+        td = env.reset()
+        td.set("action", torch.full((1, 2), action))
+        out = env.step(td)
+        env.close()
+        assert torch.all(out.get("action") == action)  # the stored action is what the policy chose
+        return out.get(("next", "observation")), float(out.get(("next", "reward")))
+
+    (obs_far, r_far), (obs_bound, r_bound), (obs_in, r_in) = step(100.0), step(1.0), step(0.5)
+    assert torch.equal(obs_far, obs_bound) and r_far == r_bound  # clipped to the bound
+    assert not torch.equal(obs_in, obs_bound) and r_in != r_bound  # inside the bounds, untouched
+    env = make_env(task, num_envs=1)
+    ac = make_actor_critic(task.obs_dim, env.action_spec, 0, dist="normal")
+    assert type(ac.actor.get_dist(env.reset())) is IndependentNormal  # the TorchRL actor handed back

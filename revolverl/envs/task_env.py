@@ -159,6 +159,9 @@ class TaskEnv(EnvBase):
             low, high = self.sim.action_bounds()
             shape = (*e, low.shape[0])
             self.action_spec = Bounded(low.expand(shape), high.expand(shape), shape=shape, dtype=torch.float32)
+        # continuous actions are clipped to the bounds, as SB3 and gymnasium's ClipAction do for an
+        # unsquashed policy (algo.dist=normal); a TanhNormal's actions are inside them already
+        self._bounds = None if task.discrete_actions else (low.to(self.device), high.to(self.device))
 
     @property
     def staggered(self) -> torch.Tensor:
@@ -208,7 +211,8 @@ class TaskEnv(EnvBase):
         """One step of every sub-env, without TensorDicts: what ``step`` computes, as plain tensors.
 
         The time limit, the simulator's step, the reward features and the episode statistics;
-        finished sub-envs are not reset (:meth:`start` them).
+        finished sub-envs are not reset (:meth:`start` them). Continuous actions are clipped to the
+        action bounds first: the simulator and the reward features see the clipped action.
 
         Examples:
             >>> from revolverl import tasks
@@ -219,6 +223,8 @@ class TaskEnv(EnvBase):
             ([-10.0, -1.0], [True, False])
         """
         ep = self._ep
+        if self._bounds is not None:
+            action = action.clamp(*self._bounds)
         prev = self.sim.decoded() if self.plan.needs_prev else None
         ep.elapsed = elapsed = ep.elapsed + 1
         step = self.sim.step(action, elapsed)

@@ -188,7 +188,7 @@ class PPOCore:
         """Each learner's PPO loss ``[K]`` on its minibatch (``adv``, ``target``: ``[K, M]``).
 
         The clipped surrogate, ``critic_coeff`` times the L2 value loss, and the entropy bonus
-        (a one-sample estimate for a TanhNormal, as ``ClipPPOLoss``); a test checks the values
+        (exact, or a one-sample estimate for a TanhNormal, as ``ClipPPOLoss``); a test checks the values
         and gradients against TorchRL's ``ClipPPOLoss(loss_critic_type="l2")``.
         """
         cfg = self.cfg
@@ -199,7 +199,8 @@ class PPOCore:
         gain = torch.minimum(log_weight.exp() * adv, log_weight.clamp(*self.clip).exp() * adv)
         loss = -gain.mean(1)
         if cfg.entropy_coeff:
-            entropy = dist.entropy() if self.net.discrete else -dist.log_prob(dist.rsample())
+            squashed = not self.net.discrete and self.net.squash
+            entropy = -dist.log_prob(dist.rsample()) if squashed else dist.entropy()
             loss = loss - cfg.entropy_coeff * entropy.mean(1)
         value = self.net.values(z).squeeze(-1)
         return loss + cfg.critic_coeff * (value - target).pow(2).mean(1)

@@ -15,7 +15,7 @@ from tensordict import TensorDictBase
 from tensordict.nn import AddStateIndependentNormalScale, InteractionType, TensorDictModule, TensorDictModuleBase
 from tensordict.nn.probabilistic import interaction_type
 from torch import nn
-from torchrl.modules import MLP, ProbabilisticActor, TanhNormal, ValueOperator
+from torchrl.modules import MLP, IndependentNormal, ProbabilisticActor, TanhNormal, ValueOperator
 
 from revolverl.rl.norm import (
     OneHot,
@@ -30,6 +30,8 @@ from revolverl.rl.norm import (
 )
 
 ACTIVATIONS: dict[str, type[nn.Module]] = {"relu": nn.ReLU, "tanh": nn.Tanh}  # ``algo.activation`` of every learner
+# ``algo.dist``: a continuous policy's distribution, TorchRL's class for each
+DISTRIBUTIONS: dict[str, type] = {"normal": IndependentNormal, "tanh_normal": TanhNormal}
 
 
 def _mlp(
@@ -58,6 +60,7 @@ class ActorCritic:
         value_body: normalised observation -> value ``[..., 1]``.
         discrete: number of discrete actions (0: continuous).
         low, high: action bounds of the TanhNormal (continuous).
+        squash: a continuous policy's distribution is the TanhNormal (else an unsquashed Normal).
     """
 
     actor: ProbabilisticActor
@@ -68,11 +71,12 @@ class ActorCritic:
     discrete: int
     low: torch.Tensor | None = None
     high: torch.Tensor | None = None
+    squash: bool = True
 
     def dist(self, obs: torch.Tensor) -> torch.distributions.Distribution:
         """The action distribution at a raw observation, as the actor builds it."""
         out = self.policy_body(self.norm(obs))
-        return action_dist(self.discrete, *((out, None) if self.discrete else out), self.low, self.high)
+        return action_dist(self.discrete, *((out, None) if self.discrete else out), self.low, self.high, self.squash)
 
     def parameters(self) -> list[nn.Parameter]:
         """Trainable parameters of actor and critic, each once."""
@@ -93,12 +97,21 @@ class ActorCritic:
 
 
 def action_dist(
-    discrete: int, out: torch.Tensor, scale: torch.Tensor | None, low: torch.Tensor | None, high: torch.Tensor | None
+    discrete: int,
+    out: torch.Tensor,
+    scale: torch.Tensor | None,
+    low: torch.Tensor | None,
+    high: torch.Tensor | None,
+    squash: bool = True,
 ) -> torch.distributions.Distribution:
-    """The action distribution of a policy output: Categorical logits (``discrete``) or TanhNormal ``(loc, scale)``."""
+    """The action distribution of a policy output: Categorical logits (``discrete``), else a TanhNormal
+    ``(loc, scale)`` within ``[low, high]`` (``squash``) or an unsquashed diagonal Normal, whose greedy
+    action is ``loc`` and whose actions the env clips to its bounds (SB3's policy)."""
     if discrete:
         return torch.distributions.Categorical(logits=out, validate_args=False)
-    return TanhNormal(out, scale, low=low, high=high)
+    if squash:
+        return TanhNormal(out, scale, low=low, high=high)
+    return IndependentNormal(out, scale, validate_args=False)
 
 
 def _linears(module: nn.Module) -> list[nn.Linear]:
@@ -124,7 +137,7 @@ class BatchedActorCritic:
 
     def __init__(self, acs: list[ActorCritic], device: torch.device | str = "cpu"):
         ac0, device = acs[0], torch.device(device)
-        self.k, self.discrete = len(acs), ac0.discrete
+        self.k, self.discrete, self.squash = len(acs), ac0.discrete, ac0.squash
         self.act = torch.tanh if any(isinstance(m, nn.Tanh) for m in ac0.value_body.modules()) else torch.relu
 
         def stack(tensors: list[torch.Tensor]) -> torch.Tensor:
@@ -210,12 +223,12 @@ class BatchedActorCritic:
         """The K learners' action distributions at normalised observations, batch ``[K, N]``."""
         out = self._mlp(z, self.policy)
         scale = None if self.discrete else self.log_scale.unsqueeze(1).expand_as(out).exp().clamp_min(1e-4)
-        return action_dist(self.discrete, out, scale, self.low, self.high)
+        return action_dist(self.discrete, out, scale, self.low, self.high, self.squash)
 
     def sample(self, obs: torch.Tensor, noise: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """Actions drawn at raw observations ``[K, N, D]`` and their log-probabilities ``[K, N]``.
 
-        A continuous action is the TanhNormal's transforms of ``noise * scale + loc``, which is how
+        A continuous action is ``noise * scale + loc``, then a TanhNormal's transforms, which is how
         ``dist.sample()`` draws it: with ``noise`` from the same generator, the same bits. ``noise`` (the
         standard normal draws ``[K, N, A]``; default: drawn here) is an argument so that a compiled
         ``sample`` draws from torch's generator, not Inductor's. Discrete actions: ``dist.sample()``.
@@ -234,9 +247,10 @@ class BatchedActorCritic:
         if self.discrete:
             action = dist.sample()
         else:
-            normal = dist.base_dist.base_dist  # TransformedDistribution(Independent(Normal(loc, scale)), transforms)
+            # TransformedDistribution(Independent(Normal(loc, scale)), transforms), or Independent(Normal)
+            normal = dist.base_dist.base_dist if self.squash else dist.base_dist
             action = (torch.randn_like(normal.loc) if noise is None else noise) * normal.scale + normal.loc
-            for t in dist.transforms:
+            for t in dist.transforms if self.squash else ():
                 action = t(action)
         return action, dist.log_prob(action)
 
@@ -314,10 +328,13 @@ def make_actor_critic(
     activation: str = "tanh",
     normalize_obs: bool = True,
     obs_categories: int = 0,
+    dist: str = "tanh_normal",
 ) -> ActorCritic:
-    """A PPO actor (TanhNormal for continuous actions, Categorical for discrete) and critic.
+    """A PPO actor (Categorical for discrete actions, ``dist`` for continuous ones) and critic.
 
     Both read ``observation`` through one shared :class:`RunningNorm` (if ``normalize_obs``).
+    ``dist`` is a key of :data:`DISTRIBUTIONS`: ``tanh_normal``, TorchRL's TanhNormal within the
+    action bounds, or ``normal``, an unsquashed diagonal Normal whose actions the env clips (SB3's).
     With ``obs_categories = n > 0`` the observation is a state index (int64 ``[..., 1]``) and
     the networks are those of its ``n``-wide one-hot (:class:`OneHotNorm`, :class:`OneHotLinear`):
     the same function, without the one-hot's cost.
@@ -326,6 +343,8 @@ def make_actor_critic(
         raise ValueError(f"obs_categories={obs_categories} must equal obs_dim={obs_dim} (the one-hot's width)")
     if activation not in ACTIVATIONS:
         raise ValueError(f"algo.activation={activation!r}; accepted: {sorted(ACTIVATIONS)}")
+    if dist not in DISTRIBUTIONS:
+        raise ValueError(f"algo.dist={dist!r}; accepted: {sorted(DISTRIBUTIONS)}")
     act = ACTIVATIONS[activation]
     index = obs_categories > 0
     norm = (OneHotNorm(obs_dim) if index else RunningNorm(obs_dim)) if normalize_obs else nn.Identity()
@@ -352,10 +371,10 @@ def make_actor_critic(
             in_keys=["loc", "scale"],
             out_keys=["action"],
             spec=action_spec,
-            distribution_class=TanhNormal,
-            distribution_kwargs={"low": low, "high": high},
+            distribution_class=DISTRIBUTIONS[dist],
+            distribution_kwargs={"low": low, "high": high} if dist == "tanh_normal" else {},
             return_log_prob=True,
         )
     value_body = _mlp(obs_dim, 1, hidden, act, 1.0, index)
     critic = ValueOperator(nn.Sequential(norm, value_body), in_keys=["observation"])
-    return ActorCritic(actor, critic, norm, policy_body, value_body, discrete, low, high)
+    return ActorCritic(actor, critic, norm, policy_body, value_body, discrete, low, high, dist == "tanh_normal")

@@ -69,6 +69,7 @@ def init_learners(task: Task, action_spec, cfg: PPOConfig, seeds: list[int]) -> 
                 cfg.activation,
                 cfg.normalize_obs,
                 task.obs_categories,
+                cfg.dist,
             )
         )
     return acs

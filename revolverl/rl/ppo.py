@@ -18,7 +18,7 @@ from revolverl.envs.make import make_env
 from revolverl.envs.task_env import stagger_cuts
 from revolverl.envs.transforms import RewardSpec
 from revolverl.rl.core import PPOCore
-from revolverl.rl.networks import BatchedActorCritic, CollectorPolicy, make_actor_critic
+from revolverl.rl.networks import DISTRIBUTIONS, BatchedActorCritic, CollectorPolicy, make_actor_critic
 from revolverl.rl.record import TrainResult, episode_returns, seed_run
 from revolverl.runtime.config import check_value, check_values
 from revolverl.runtime.devices import check_device
@@ -56,6 +56,9 @@ class PPOConfig:
             ours: off, the paper's setting, and 10, SB3's). It changes what the learner sees only: F_train,
             F_post and the recorded returns stay the program's own.
         hidden, activation: the MLPs of actor and critic (ours: 64x64, tanh).
+        dist: a continuous policy's distribution: ``tanh_normal`` (TorchRL's ``TanhNormal`` within the
+            action bounds; greedy action ``tanh(loc)``) or ``normal`` (an unsquashed diagonal Normal whose
+            actions the env clips to the bounds, greedy action ``clip(loc)``: SB3's). Log-std starts at 0.
         eval_episodes: episodes of the trained policy (deterministic) for F_post (ours: the paper's
             n is not given; its Fig. 6 evaluates 100 per seed, as ``recipes/compare.py`` does).
         threads: torch intra-op threads (1: small MLPs gain nothing from more, and several
@@ -100,6 +103,7 @@ class PPOConfig:
     reward_clip: float = 10.0
     hidden: tuple[int, ...] = (64, 64)
     activation: str = "tanh"
+    dist: str = "tanh_normal"
     eval_episodes: int = 10
     threads: int = 1
     device: str = "cpu"
@@ -112,6 +116,7 @@ class PPOConfig:
             self.compile = modes[self.compile.lower()]
         check_value(isinstance(self.compile, bool) or self.compile == "auto", "algo.compile", self.compile,
                     "auto, true or false")  # fmt: skip
+        check_value(self.dist in DISTRIBUTIONS, "algo.dist", self.dist, " or ".join(sorted(DISTRIBUTIONS)))
         positive = ("frames", "frames_per_batch", "num_envs", "num_workers", "epochs", "lr", "reward_clip")
         check_values("algo", self, {
             **{k: (getattr(self, k) > 0, "positive") for k in positive},
@@ -170,6 +175,7 @@ class PPOLearner:
             cfg.activation,
             cfg.normalize_obs,
             task.obs_categories,
+            cfg.dist,
         )
         self.iterations = math.ceil(cfg.frames / cfg.frames_per_batch)
         self.iteration = 0
