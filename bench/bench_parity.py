@@ -308,40 +308,41 @@ def parse_seeds(text: str) -> list[int]:
     return [int(s) for s in text.split(",")]
 
 
-def parity_table(root: Path, reference: str = "sb3", ours: str = "ours", min_seeds: int = 5) -> Path:
-    """``<root>/table.md``: one row per task folder under ``root`` (its ``summary.json``), ours against SB3.
+def parity_table(root: Path, reference: str = "sb3", ours: str | list[str] = "ours", min_seeds: int = 5) -> Path:
+    """``<root>/table.md``: per task folder under ``root`` (its ``summary.json``), each of ``ours`` against SB3.
 
     The verdict reads the seed-level p (exact permutation test of per-seed F_post, unpaired): ``worse``
     or ``better`` where p < 0.05, else ``not distinguishable``. A task with fewer than ``min_seeds``
     seeds of either learner (a run not finished) gets no verdict, only its seed counts.
     """
+    learners = [ours] if isinstance(ours, str) else list(ours)
     rows = []
     for path in sorted(root.glob("*/summary.json")):
         summary = json.loads(path.read_text())
         v = summary["variants"]
-        if reference not in v or ours not in v:
-            continue
-        a, b = v[ours], v[reference]
-        if min(len(a["F_post"]), len(b["F_post"])) < min_seeds:
-            rows.append(f"| {summary['task']} | {summary['frames']:,} | {len(b['F_post'])} / {len(a['F_post'])} | "
-                        f"not finished: fewer than {min_seeds} seeds | | | | |")  # fmt: skip
-            continue
-        p = a[f"p_vs_{reference}"]
-        diff = a["F_post_mean"] - b["F_post_mean"]
-        verdict = "not distinguishable" if p >= 0.05 else ("worse" if diff < 0 else "better")
-        rows.append(f"| {summary['task']} | {summary['frames']:,} | {len(b['F_post'])} / {len(a['F_post'])} | "
-                    f"{b['F_post_mean']:.3g} ± {b['F_post_sd']:.2g} | {a['F_post_mean']:.3g} ± {a['F_post_sd']:.2g} | "
-                    f"{diff:+.3g} | {p:.3g} | {verdict} |")  # fmt: skip
+        for name in learners:
+            if reference not in v or name not in v:
+                continue
+            a, b = v[name], v[reference]
+            head = f"| {summary['task']} | {summary['frames']:,} | `{name}` | {len(b['F_post'])} / {len(a['F_post'])} |"
+            if min(len(a["F_post"]), len(b["F_post"])) < min_seeds:
+                rows.append(f"{head} not finished: fewer than {min_seeds} seeds | | | | |")
+                continue
+            p = seed_permutation_test(a["F_post"], b["F_post"]).pvalue
+            diff = a["F_post_mean"] - b["F_post_mean"]
+            verdict = "not distinguishable" if p >= 0.05 else ("worse" if diff < 0 else "better")
+            means = f"{b['F_post_mean']:.3g} ± {b['F_post_sd']:.2g} | {a['F_post_mean']:.3g} ± {a['F_post_sd']:.2g}"
+            rows.append(f"{head} {means} | {diff:+.3g} | {p:.3g} | {verdict} |")
     lines = [
-        f"# PPO parity: `{ours}` against `{reference}` on the original reward",
+        f"# PPO parity: {', '.join(f'`{n}`' for n in learners)} against `{reference}` on the original reward",
         "",
         "F_post: mean end-goal metric M of 10 greedy episodes per seed (RevolveRL's `evaluate` for both), mean ± sd"
         " over seeds. p: exact two-sided permutation test of the per-seed F_post means (the seed is the unit)."
         " Written by `bench/bench_parity.py --table`.",
         "",
-        f"| task | frames | seeds ({reference} / {ours}) | {reference} | {ours} | {ours} - {reference} | p (seeds) "
-        "| verdict |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        f"| task | frames | learner | seeds ({reference} / learner) | {reference} | learner | learner - {reference} "
+        "| p (seeds) | verdict |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         *rows,
     ]
     out = root / "table.md"
@@ -361,9 +362,10 @@ def main() -> None:
     ap.add_argument("--list", action="store_true", help="print the variants and exit")
     ap.add_argument("--plot", default="", help="comma-separated variants for curves.png (default: none drawn)")
     ap.add_argument("--table", type=Path, help="only write <TABLE>/table.md from its task folders' summaries")
+    ap.add_argument("--ours", default="ours", help="--table: the comma-separated variants set against sb3")
     args = ap.parse_args()
     if args.table:
-        print(parity_table(args.table).read_text())
+        print(parity_table(args.table, ours=[v for v in args.ours.split(",") if v]).read_text())
         return
     if args.list:
         for name, v in VARIANTS.items():

@@ -35,9 +35,12 @@ def test_summary_table_and_the_parity_table(tmp_path):
     assert "| `ours` | 700: -0.20, 701: 0.00, 702: -0.80 | -0.33 |" in (out / "summary.md").read_text()
     # the table over task folders: p = 0.1 is the smallest of 3 against 3, so not a verdict of "worse"
     table = parity.parity_table(tmp_path, min_seeds=3).read_text()
-    assert "| swimmer | 50,000 | 3 / 3 | 1.65 ± 0.05 | -0.333 ± 0.42 | -1.98 | 0.1 | not distinguishable |" in table
+    assert (
+        "| swimmer | 50,000 | `ours` | 3 / 3 | 1.65 ± 0.05 | -0.333 ± 0.42 | -1.98 | 0.1 | not distinguishable |"
+        in table
+    )
     unfinished = parity.parity_table(tmp_path).read_text()  # 3 seeds, below the default 5
-    assert "| swimmer | 50,000 | 3 / 3 | not finished: fewer than 5 seeds |" in unfinished
+    assert "| swimmer | 50,000 | `ours` | 3 / 3 | not finished: fewer than 5 seeds |" in unfinished
 
 
 def test_clipped_loc_greedy():

@@ -87,7 +87,7 @@ def test_batched_loss_and_step_equal_single_learners(name, entropy):
     task = tasks.get(name)
     env = make_env(task, num_envs=4)
     # small: clipping is active; eager (auto would compile mock's continuous step at the default 1M frames)
-    cfg = PPOConfig(entropy_coeff=entropy, max_grad_norm=0.05, minibatch_size=32, compile=False)
+    cfg = PPOConfig(entropy_coeff=entropy, max_grad_norm=0.05, minibatch_size=32, compile=False, normalize_obs=True)
     acs = init_learners(task, env.action_spec, cfg, [0, 1, 2])
     for ac in acs:
         ac.norm.update(_observations(task, 50))
@@ -119,7 +119,7 @@ def test_index_observations_train_as_their_one_hot():
     """Taxi's index observation: the batched networks and their statistics equal those on the one-hot."""
     task, n = tasks.get("taxi"), 500
     spec = make_env(task, num_envs=4).action_spec
-    cfg = PPOConfig()
+    cfg = PPOConfig(normalize_obs=True)  # Taxi's (conf/algo_env/ppo_taxi.yaml): its statistics are checked
     index = init_learners(task, spec, cfg, [0, 1])
     dense = []
     for s in (0, 1):  # as init_learners, with a dense observation

@@ -5,3 +5,6 @@ num_envs: 8
 minibatch_size: 256
 epochs: 4
 entropy_coeff: 0.01
+# the annealed rate and the observation normalisation it was tuned with (the defaults before issue 34)
+anneal_lr: true
+normalize_obs: true

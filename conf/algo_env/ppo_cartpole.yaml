@@ -8,3 +8,6 @@ epochs: 20
 lr: 1.0e-3
 gamma: 0.98
 lmbda: 0.8
+# the annealed rate and the observation normalisation it was tuned with (the defaults before issue 34)
+anneal_lr: true
+normalize_obs: true

@@ -4,3 +4,6 @@
 num_envs: 4
 minibatch_size: 256
 epochs: 2
+# the annealed rate and the observation normalisation it was tuned with (the defaults before issue 34)
+anneal_lr: true
+normalize_obs: true

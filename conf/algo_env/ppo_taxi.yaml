@@ -8,3 +8,6 @@ lr: 1.0e-3
 minibatch_size: 256
 epochs: 4
 entropy_coeff: 0.01
+# the annealed rate and the observation normalisation it was tuned with (the defaults before issue 34)
+anneal_lr: true
+normalize_obs: true

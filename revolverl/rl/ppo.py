@@ -30,8 +30,14 @@ class PPOConfig:
     """PPO settings: the schema of ``conf/algo/ppo.yaml``, and the one place of their defaults.
 
     The paper gives only ``frames`` (1M) and ``frames_per_batch`` (2048); every other default
-    is ours (CleanRL's and SB3's MuJoCo PPO settings), marked *ours* below. Tasks change some
-    of them in ``conf/algo_env/ppo_<env>.yaml``, the same for every reward of the task.
+    is ours, marked *ours* below: SB3's PPO defaults, but for 16 sub-envs x 128 steps in place of
+    1 x 2048 and the staggered starts. The policy's distribution, the constant rate and no
+    observation normalisation are SB3's since issue 34: with the TanhNormal, an annealed rate and
+    normalised observations (the defaults before it) our PPO trained the original reward
+    significantly worse than SB3's at 200k frames on Hopper and Inverted Double Pendulum
+    (``docs/results/ppo_parity/``). Tasks change some of them in ``conf/algo_env/ppo_<env>.yaml``,
+    the same for every reward of the task (the discrete ones keep the annealed rate and the
+    normalisation they were tuned with).
 
     Attributes:
         frames: environment steps of one training run (the paper's: 1M).
@@ -46,19 +52,21 @@ class PPOConfig:
             1.71 (staggered 1.73; ``docs/results/ppo_parity/``). Evaluation envs are never staggered;
             the committed results from before it pin ``false``.
         epochs, minibatch_size: optimisation passes per batch and minibatch size (ours: 10, 64).
-        lr, anneal_lr: Adam learning rate, linearly annealed to 0 when ``anneal_lr`` (ours: 3e-4, on).
+        lr, anneal_lr: Adam learning rate, linearly annealed to 0 when ``anneal_lr`` (ours: 3e-4, off).
         gamma, lmbda: discount and GAE lambda (ours: 0.99, 0.95).
         clip_epsilon, entropy_coeff, critic_coeff, max_grad_norm: the PPO loss (ours: 0.2, 0, 0.5, 0.5).
-        normalize_advantage, normalize_obs: standard normalisations (ours: both on).
+        normalize_advantage, normalize_obs: per-minibatch advantages, and observations by running
+            statistics (ours: on, off).
         normalize_reward, reward_clip: divide the trained-on rewards by a running standard deviation of
             the discounted return and clip them to ``[-reward_clip, reward_clip]``, as SB3's
             ``VecNormalize`` and gymnasium's ``NormalizeReward`` (:class:`~revolverl.rl.norm.ReturnScale`;
             ours: off, the paper's setting, and 10, SB3's). It changes what the learner sees only: F_train,
             F_post and the recorded returns stay the program's own.
         hidden, activation: the MLPs of actor and critic (ours: 64x64, tanh).
-        dist: a continuous policy's distribution: ``tanh_normal`` (TorchRL's ``TanhNormal`` within the
-            action bounds; greedy action ``tanh(loc)``) or ``normal`` (an unsquashed diagonal Normal whose
-            actions the env clips to the bounds, greedy action ``clip(loc)``: SB3's). Log-std starts at 0.
+        dist: a continuous policy's distribution: ``normal`` (ours: an unsquashed diagonal Normal whose
+            actions the env clips to the bounds, greedy action ``clip(loc)``: SB3's) or ``tanh_normal``
+            (TorchRL's ``TanhNormal`` within the action bounds; greedy action ``tanh(loc)``). Log-std
+            starts at 0.
         eval_episodes: episodes of the trained policy (deterministic) for F_post (ours: the paper's
             n is not given; its Fig. 6 evaluates 100 per seed, as ``recipes/compare.py`` does).
         threads: torch intra-op threads (1: small MLPs gain nothing from more, and several
@@ -90,7 +98,7 @@ class PPOConfig:
     epochs: int = 10
     minibatch_size: int = 64
     lr: float = 3e-4
-    anneal_lr: bool = True
+    anneal_lr: bool = False
     gamma: float = 0.99
     lmbda: float = 0.95
     clip_epsilon: float = 0.2
@@ -98,12 +106,12 @@ class PPOConfig:
     critic_coeff: float = 0.5
     max_grad_norm: float = 0.5
     normalize_advantage: bool = True
-    normalize_obs: bool = True
+    normalize_obs: bool = False
     normalize_reward: bool = False
     reward_clip: float = 10.0
     hidden: tuple[int, ...] = (64, 64)
     activation: str = "tanh"
-    dist: str = "tanh_normal"
+    dist: str = "normal"
     eval_episodes: int = 10
     threads: int = 1
     device: str = "cpu"
