@@ -2,8 +2,9 @@
 
 All train PPO on the original reward of ``--task`` for ``--frames`` frames per learner,
 ``--num-envs`` envs per learner, rollouts of ``--frames-per-batch`` frames, 10 epochs of
-minibatches of ``--minibatch-size``, lr 1e-3 annealed, gamma 0.98, GAE lambda 0.8, clip 0.2,
-value coefficient 0.5, grad-norm 0.5, 64x64 tanh MLPs, observation normalisation, one torch
+minibatches of ``--minibatch-size``, lr 1e-3, gamma 0.98, GAE lambda 0.8, and ``PPOConfig``'s
+defaults for the rest (clip 0.2, value coefficient 0.5, grad-norm 0.5, 64x64 tanh MLPs, the Normal
+policy, a constant rate, no observation normalisation; SB3's the same, ``bench/_sb3.py``), one torch
 thread (``--threads``). Prints the aggregate training frames per second (all learners' frames over the
 wall time, set-up included) of each and the ratio population / sequential last. For a
 MuJoCo task it also probes the raw physics rate (``mj_step`` of ``frame_skip`` substeps on

@@ -1,10 +1,11 @@
 """PPO training throughput on Hopper-v5: RevolveRL against Stable-Baselines3, same hyperparameters.
 
 Both train PPO for ``--frames`` frames with ``--num-envs`` envs (default 16) in
-one process, rollouts of 2048 frames, 10 epochs of minibatches of 64, lr 3e-4 annealed,
-gamma 0.99, GAE lambda 0.95, clip 0.2, value coefficient 0.5, grad-norm 0.5,
-64x64 tanh MLPs, observation normalisation, one torch thread. Prints frames
-per second of each whole training run (set-up included) and the ratio last.
+one process with ``PPOConfig``'s defaults (``bench/_sb3.py`` builds SB3's from them): rollouts of
+2048 frames, 10 epochs of minibatches of 64, lr 3e-4 constant, gamma 0.99, GAE lambda 0.95, clip
+0.2, value coefficient 0.5, grad-norm 0.5, 64x64 tanh MLPs, an unsquashed Normal policy (SB3's own),
+no observation normalisation, one torch thread. Prints frames per second of each whole training
+run (set-up included) and the ratio last.
 
     python bench/bench_ppo.py [--frames 51200] [--env hopper]
 """

@@ -20,7 +20,8 @@ _spec.loader.exec_module(parity)
 
 def test_summary_table_and_the_parity_table(tmp_path):
     out = tmp_path / "swimmer"
-    for variant, values in (("sb3", [1.6, 1.7, 1.65]), ("ours", [-0.2, 0.0, -0.8])):
+    runs = (("sb3", [1.6, 1.7, 1.65]), ("ours", [-0.2, 0.0, -0.8]), ("ours_normal", [1.8, 1.9, 1.85]))
+    for variant, values in runs:
         for seed, v in zip((700, 701, 702), values, strict=True):
             rec = parity.Record(variant=variant, seed=seed, task="swimmer", frames=50_000, F_post=v,
                                 F_post_sampled=v / 2, F_train=1.0, final_std=[0.5, 0.7])  # fmt: skip
@@ -29,7 +30,7 @@ def test_summary_table_and_the_parity_table(tmp_path):
             path.write_text(json.dumps(vars(rec)))
     summary = parity.summarize(out)
     rows = summary["variants"]
-    assert list(rows) == ["sb3", "ours"]
+    assert list(rows) == ["sb3", "ours", "ours_normal"]
     assert rows["ours"]["p_vs_sb3"] == pytest.approx(0.1)  # 3 against 3, every ours below every sb3
     assert rows["ours"]["F_post_mean"] == pytest.approx(-1.0 / 3)
     assert "| `ours` | 700: -0.20, 701: 0.00, 702: -0.80 | -0.33 |" in (out / "summary.md").read_text()
@@ -39,6 +40,10 @@ def test_summary_table_and_the_parity_table(tmp_path):
         "| swimmer | 50,000 | `ours` | 3 / 3 | 1.65 ± 0.05 | -0.333 ± 0.42 | -1.98 | 0.1 | not distinguishable |"
         in table
     )
+    # two learners against SB3: each its own row and its own p against sb3 (0.1, the other way round)
+    both = parity.parity_table(tmp_path, ours=["ours", "ours_normal"], min_seeds=3).read_text()
+    assert "| swimmer | 50,000 | `ours_normal` | 3 / 3 | 1.65 ± 0.05 | 1.85 ± 0.05 | +0.2 | 0.1 |" in both
+    assert "`ours`, `ours_normal` against `sb3`" in both and "| `ours` | 3 / 3 | 1.65" in both
     unfinished = parity.parity_table(tmp_path).read_text()  # 3 seeds, below the default 5
     assert "| swimmer | 50,000 | `ours` | 3 / 3 | not finished: fewer than 5 seeds |" in unfinished
 
