@@ -59,9 +59,12 @@ def test_registry_and_settings_errors():
 
 
 # --- each baseline's final policy improves on the untrained one, on CartPole and on MuJoCo InvertedPendulum ---
-CARTPOLE = {"frames": 24_576, "frames_per_batch": 1024, "num_envs": 8, "minibatch_size": 256, "epochs": 10,
-            "lr": 1e-3, "gamma": 0.98, "lmbda": 0.8, "eval_episodes": 0}  # fmt: skip
-PENDULUM = {**CARTPOLE, "gamma": 0.99, "lmbda": 0.95}
+_SMALL = {"frames": 24_576, "frames_per_batch": 1024, "num_envs": 8, "minibatch_size": 256, "epochs": 10,
+          "lr": 1e-3, "gamma": 0.98, "lmbda": 0.8, "eval_episodes": 0}  # fmt: skip
+# CartPole keeps the annealed rate and observation normalisation, as conf/algo_env/ppo_cartpole.yaml pins them;
+# the pendulum takes the library's continuous-control defaults
+CARTPOLE = {**_SMALL, "anneal_lr": True, "normalize_obs": True}
+PENDULUM = {**_SMALL, "gamma": 0.99, "lmbda": 0.95}
 PENDULUM_FAST = {**PENDULUM, "frames": 12_288, "frames_per_batch": 512, "minibatch_size": 128, "lr": 3e-3,
                  "gamma": 0.98, "lmbda": 0.8}  # fmt: skip
 EORP_SMALL = {"population": 2, "offspring": 2, "generations": 1, "scale_frames": 512, "sigma": 0.1}
