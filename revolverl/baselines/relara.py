@@ -159,7 +159,10 @@ class RewardAgent:
         self.beta, self.ppo = cfg.beta, ppo
         s = cfg.shaping_scale
         spec = Bounded(low=-s, high=s, shape=(1, 1))
-        self.ac: ActorCritic = make_actor_critic(self.obs_dim, spec, 0, ppo.hidden, ppo.activation, ppo.normalize_obs)
+        # a TanhNormal whatever algo.dist is: no env clips the RA's action, the shaping stays within +-s
+        self.ac: ActorCritic = make_actor_critic(
+            self.obs_dim, spec, 0, ppo.hidden, ppo.activation, ppo.normalize_obs, dist="tanh_normal"
+        )
         self.core = PPOCore(BatchedActorCritic([self.ac]), ppo)  # the RA is one learner of the PPO core
 
     def inputs(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
