@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import re
+import shutil
 import sys
 from pathlib import Path
 
@@ -56,3 +58,18 @@ def test_clipped_loc_greedy():
     with parity.clipped_loc_greedy():
         greedy = networks.action_dist(0, loc, scale, low, high).deterministic_sample
     assert torch.allclose(greedy, torch.tensor([[1.0, 2.0, -2.0]]))  # 2 * clip(loc, -1, 1)
+
+
+@pytest.mark.parametrize("budget", ["table_50k", "table_200k"])
+def test_the_committed_parity_tables_recompute_from_their_records(tmp_path, budget):
+    """docs/results/ppo_parity/<budget>/table.md (and each task's summary) from the per-seed records alone."""
+    src = ROOT / "docs/results/ppo_parity" / budget
+    committed = (src / "table.md").read_text()
+    learners = re.findall(r"`([^`]+)`", committed.splitlines()[0].split(" against ")[0])
+    dst = tmp_path / budget
+    shutil.copytree(src, dst, ignore=shutil.ignore_patterns("*.png", "summary.*", "table.md"))
+    for task in sorted(p for p in dst.iterdir() if p.is_dir()):
+        summary = parity.summarize(task)
+        assert summary["variants"] == json.loads((src / task.name / "summary.json").read_text())["variants"]
+    assert learners, committed.splitlines()[0]
+    assert parity.parity_table(dst, ours=learners).read_text() == committed
