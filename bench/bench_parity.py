@@ -61,7 +61,7 @@ from revolverl.analysis.stats import seed_permutation_test
 # one variant: PPOConfig overrides (``algo``) and an experiment's patch (``log_std``). _OLD: the learner's
 # defaults before issue 34 changed them, the screens' and the first tables' ``ours``; each screen variant
 # changes settings of it, named explicitly, so that a name keeps its meaning when the defaults move
-_OLD = {"dist": "tanh_normal", "anneal_lr": True}
+_OLD = {"dist": "tanh_normal", "anneal_lr": True, "normalize_obs": True}
 VARIANTS: dict[str, dict[str, Any]] = {
     "sb3": {"learner": "sb3"},
     "ours": {},
@@ -77,7 +77,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "ours_logstd0.5": {"algo": _OLD, "log_std": 0.5},
     "ours_normal_1env": {"algo": {**_OLD, "dist": "normal", "num_envs": 1}},
     "ours_normal_no_norm_no_anneal": {"algo": {"dist": "normal", "normalize_obs": False, "anneal_lr": False}},
-    "ours_normal_no_anneal": {"algo": {"dist": "normal", "anneal_lr": False}},
+    "ours_normal_no_anneal": {"algo": {"dist": "normal", "anneal_lr": False, "normalize_obs": True}},
     "ours_in_phase": {"algo": {**_OLD, "stagger_starts": False}},
     "ours_1env_no_norm": {"algo": {**_OLD, "num_envs": 1, "normalize_obs": False}},
     "ours_sb3like": {"algo": {"dist": "normal", "num_envs": 1, "normalize_obs": False, "anneal_lr": False}},
