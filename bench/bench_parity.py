@@ -328,7 +328,7 @@ def parity_table(root: Path, reference: str = "sb3", ours: str | list[str] = "ou
             if min(len(a["F_post"]), len(b["F_post"])) < min_seeds:
                 rows.append(f"{head} not finished: fewer than {min_seeds} seeds | | | | |")
                 continue
-            p = seed_permutation_test(a["F_post"], b["F_post"]).pvalue
+            p = a[f"p_vs_{reference}"]  # summarize computed it: the seed-level test of these F_post
             diff = a["F_post_mean"] - b["F_post_mean"]
             verdict = "not distinguishable" if p >= 0.05 else ("worse" if diff < 0 else "better")
             means = f"{b['F_post_mean']:.3g} ± {b['F_post_sd']:.2g} | {a['F_post_mean']:.3g} ± {a['F_post_sd']:.2g}"
