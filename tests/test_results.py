@@ -138,16 +138,14 @@ def test_committed_aggregate_recomputes():
     assert (ROOT / "aggregate.png").is_file()
 
 
-@pytest.fixture(scope="module")
-def tiny(tmp_path_factory) -> Path:
-    tmp = tmp_path_factory.mktemp("book")
+def tiny_plan(tmp: Path, out: Path | None = None, work: Path | None = None) -> ResultPlan:
     fast = {"frames": 512, "frames_per_batch": 256, "num_envs": 4, "minibatch_size": 128, "eval_episodes": 3}
     common = {"env": {"name": "mock"}, "evaluator": {"backend": "serial"}, "logger": {"mode": "disabled"}, "algo": fast}
     evolve = {**common, "gp": {"pop": 4, "generations": 1}, "fitness": {"seeds": 1}}
-    plan = ResultPlan(
+    return ResultPlan(
         "tiny",
-        tmp / "results" / "tiny",
-        tmp / "work",
+        out or tmp / "results" / "tiny",
+        work or tmp / "work",
         meta={"env": "mock", "ablation": {"level": 0.0}},
         evolves={0: evolve, 1: evolve | {"seed": 1}},
         compare={
@@ -163,6 +161,11 @@ def tiny(tmp_path_factory) -> Path:
         labels={"expr:x_velocity": "x velocity"},
         bounds=(None, None),
     )
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory) -> Path:
+    plan = tiny_plan(tmp_path_factory.mktemp("book"))
     reproduce(plan, progress=False)
     return plan.out
 
@@ -210,6 +213,102 @@ def test_a_changed_run_changes_the_tables(tiny: Path, tmp_path: Path):
         check_result(copy)
 
 
+@pytest.mark.xdist_group("tiny_result")
+def test_a_result_resumes_from_its_committed_stages_on_another_machine(tiny: Path, tmp_path: Path, monkeypatch):
+    # outputs/ is not committed: a fresh checkout has the result folder but no work folder. Finished evolves are
+    # taken from the folder, and a comparison stopped half-way trains only the runs its committed journal lacks.
+    import shutil
+
+    import revolverl.api.reproduce as rp
+
+    copy = tmp_path / "results" / "tiny"
+    shutil.copytree(tiny, copy)
+    journal = copy / "compare" / JOURNAL
+    lines = gzip.decompress(journal.read_bytes()).decode().splitlines()
+    journal.write_bytes(gzip.compress(("\n".join(lines[:-1]) + "\n").encode()))  # the last training missing
+    trained = []
+    monkeypatch.setattr(rp, "evolve", lambda *a, **k: trained.append(a) or pytest.fail("a finished evolve ran again"))
+    reproduce(tiny_plan(tmp_path, out=copy, work=tmp_path / "fresh"), progress=False)
+    assert not trained and not (tmp_path / "fresh" / "evolve" / "seed0" / "logbook.csv").exists()
+    again = gzip.decompress(journal.read_bytes()).decode().splitlines()
+    assert again[: len(lines) - 1] == lines[:-1] and len(again) == len(lines)  # the kept runs byte for byte
+    assert json.loads(again[-1])["key"] == json.loads(lines[-1])["key"]
+    assert (copy / "evolve" / "seed0" / "evaluations.jsonl.gz").is_file()
+    assert (copy / "compare" / "runs.settings.json").is_file()
+    check_result(copy)
+
+
+@pytest.mark.xdist_group("tiny_result")
+def test_a_committed_stage_with_other_settings_is_refused_not_reused(tiny: Path, tmp_path: Path):
+    import shutil
+
+    copy = tmp_path / "results" / "tiny"
+    shutil.copytree(tiny, copy)
+    plan = tiny_plan(tmp_path, out=copy, work=tmp_path / "fresh")
+    plan.evolves[0] = plan.evolves[0] | {"gp": {"pop": 6, "generations": 1}}
+    with pytest.raises(
+        ValueError, match=r"evolve/seed0' holds a finished stage made with other settings \(gp.pop: 4 -> 6\)"
+    ):
+        reproduce(plan, progress=False)
+    plan = tiny_plan(tmp_path, out=copy, work=tmp_path / "fresh2")
+    plan.compare["algo"] = plan.compare["algo"] | {"lr": 1e-3}
+    with pytest.raises(ValueError, match=r"compare' holds a finished stage made with other settings \(algo.lr: "):
+        reproduce(plan, progress=False)
+
+
+def test_named_arms_are_compared_by_their_validated_outcome(tmp_path: Path):
+    # an ablation's arms may be any levers: each arm's chosen programs by their validation F_post, the first arm the
+    # reference, the seed-level exact test over GP seeds
+    from revolverl.analysis.stats import seed_permutation_test
+
+    base = tiny_plan(tmp_path).evolves[0]
+    seeded = base | {"gp": {"pop": 4, "generations": 1, "seed_programs": ["mul(x_velocity, 2.0)"]}}
+    arms = {"plain": base, "seeded": seeded}
+    plan = ResultPlan(
+        "arms",
+        tmp_path / "results" / "arms",
+        tmp_path / "work",
+        meta={"env": "mock", "ablation": {"arms": {"plain": [], "seeded": ["gp.seed_programs=[...]"]}}},
+        ablation={a: {s: c | {"seed": s} for s in (0, 1)} for a, c in arms.items()},
+    )
+    reproduce(plan, progress=False)
+    data = json.loads((plan.out / "tables.json").read_text())
+    assert "ablation" not in data and data["arms"]["reference"] == "plain"
+    posts = {}
+    for arm in ("plain", "seeded"):
+        posts[arm] = []
+        for s in (0, 1):
+            v = json.loads((plan.out / "ablation" / arm / f"seed{s}" / "validation.json").read_text())
+            figs = [x for x in v["candidates"][v["chosen"]]["figures"].values()]
+            posts[arm].append(float(np.mean(figs)))
+        assert data["arms"]["arms"][arm]["validation_F_post"] == pytest.approx(posts[arm], rel=1e-12)
+    vs = data["arms"]["arms"]["seeded"]["vs_reference"]
+    assert vs["seed_pvalue"] == pytest.approx(seed_permutation_test(posts["seeded"], posts["plain"]).pvalue)
+    assert vs["difference"] == pytest.approx(np.mean(posts["seeded"]) - np.mean(posts["plain"]))
+    text = (plan.out / "tables.md").read_text()
+    assert "## Arms, by their validated outcome" in text and "| `seeded` | 0, 1 |" in text
+    assert "F_train ablation" not in text and (plan.out / "ablation.png").is_file()
+    check_result(plan.out)
+
+
+def test_the_selection_table_recomputes_and_the_book_quotes_it(tmp_path: Path):
+    # docs/results/selection.md (the chosen program of each validated result, from search to fresh seeds) is
+    # written from the results' tables.json alone, and docs/results.md quotes its table unchanged
+    from revolverl.analysis.chosen import selection_book
+
+    for path in ROOT.glob("*/tables.json"):
+        (tmp_path / path.parent.name).mkdir()
+        (tmp_path / path.parent.name / "tables.json").write_text(path.read_text())
+    made = selection_book(tmp_path)
+    committed = ROOT / "selection.md"
+    assert (made is None) == (not committed.is_file())
+    if made is not None:
+        assert made.read_text() == committed.read_text()
+        table = [line for line in made.read_text().splitlines() if line.startswith("|")]
+        book = (ROOT.parent / "results.md").read_text()
+        assert "\n".join(table) in book, "docs/results.md quotes docs/results/selection.md's table as it is"
+
+
 def test_generations_to_level_and_table2(tmp_path: Path):
     rows = [{"gen": g, "best_F_post": v} for g, v in enumerate([0.0, float("nan"), 2.0, 1.0])]
     assert generations_to_level(rows, 2.0) == 2.0
@@ -238,17 +337,22 @@ def test_every_result_config_composes_into_its_plan(name: str):
             assert getattr(p, stage)["rewards"] == list(r[stage].rewards)
             assert getattr(p, stage)["env"]["name"] == r.env
     if r.get("ablation"):
-        assert sorted(p.ablation) == sorted(r.ablation.modes)
-        for mode, seeds in p.ablation.items():
+        arms = dict(r.ablation.get("arms") or {}) or {m: [] for m in r.ablation.modes}
+        assert list(p.ablation) == list(arms)  # in the config's order: the first is the reference
+        for arm, seeds in p.ablation.items():
             assert sorted(seeds) == list(r.ablation.gp_seeds)
-            assert all(c["fitness"]["mode"] == mode for c in seeds.values())
+            if not r.ablation.get("arms"):
+                assert all(c["fitness"]["mode"] == arm for c in seeds.values())
     stages = (p.evolves, p.evolved_from, p.ablation, p.compare, p.dqn, p.sb3_dqn)
     assert any(s for s in stages), "a result evolves, compares programs or trains given rewards"
-    # every PPO stage pins the learner the committed runs were made with: eager, starts not staggered
+    # every PPO stage is eager, so the committed runs regenerate on any machine, and a result's evolves and its
+    # comparison train with one learner (the pinned old one, or the default of issue 34's parity)
     trainings = [*p.evolves.values(), *(c for seeds in p.ablation.values() for c in seeds.values()), p.compare]
     ppo = [c["algo"] for c in trainings if c and c["algo"]["name"] == "ppo"]
-    assert all(a["compile"] is False and a["stagger_starts"] is False for a in ppo)
+    assert all(a["compile"] is False for a in ppo)
     assert len(ppo) >= len(p.evolves) + bool(p.compare)
+    learner = ("dist", "anneal_lr", "normalize_obs", "stagger_starts")
+    assert len({tuple(a[k] for k in learner) for a in ppo}) <= 1
 
 
 def test_a_result_with_an_unknown_key_or_a_bad_value_is_refused_when_planned():

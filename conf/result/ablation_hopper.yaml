@@ -19,4 +19,4 @@ ablation:
   gp_seeds: [0, 1, 2, 3, 4]
   level: 1.2               # metres forward: F_post of the best program so far
   evolve: [experiment=quick, select.top_k=0, compare_original=false, gp.pop=16, gp.generations=6, evaluator.batch=16,
-           gp.fidelity.kind=halving, algo.frames=30000, algo.compile=false, algo.stagger_starts=false, algo.dist=tanh_normal, algo.anneal_lr=true, algo.normalize_obs=true]
+           gp.fidelity.kind=halving, algo.frames=30000, algo.compile=false, +learner=pre_parity]

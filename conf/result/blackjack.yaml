@@ -14,8 +14,8 @@ paper_budget: "evolve 50 programs x 100 generations x 10 seeds x 1M frames; comp
 bounds: [-1, 1]
 gp_seeds: [0, 1, 2]
 evolve: [experiment=quick, select.top_k=0, gp.pop=24, gp.generations=6, evaluator.batch=12, gp.fidelity.kind=halving,
-         fitness.seeds=4, algo.eval_episodes=200, algo.frames=100000, algo.compile=false, algo.stagger_starts=false, algo.dist=tanh_normal, algo.anneal_lr=true, algo.normalize_obs=true]
+         fitness.seeds=4, algo.eval_episodes=200, algo.frames=100000, algo.compile=false, +learner=pre_parity]
 evolved: best
 compare:
-  overrides: [seeds=10, eval_episodes=1000, algo.frames=100000, algo.compile=false, algo.stagger_starts=false, algo.dist=tanh_normal, algo.anneal_lr=true, algo.normalize_obs=true]
+  overrides: [seeds=10, eval_episodes=1000, algo.frames=100000, algo.compile=false, +learner=pre_parity]
   rewards: [original, lisr, eorp, relara, rosa]

@@ -12,8 +12,8 @@ paper_budget: "evolve 50 programs x 100 generations x 10 seeds x 1M frames; comp
 bounds: [0, 1]
 gp_seeds: [0, 1, 2]
 evolve: [experiment=quick, select.top_k=0, gp.pop=16, gp.generations=4, evaluator.batch=16, gp.fidelity.kind=halving,
-         algo.frames=30000, algo.compile=false, algo.stagger_starts=false, algo.dist=tanh_normal, algo.anneal_lr=true, algo.normalize_obs=true]
+         algo.frames=30000, algo.compile=false, +learner=pre_parity]
 evolved: best
 compare:
-  overrides: [seeds=5, eval_episodes=100, algo.frames=50000, algo.compile=false, algo.stagger_starts=false, algo.dist=tanh_normal, algo.anneal_lr=true, algo.normalize_obs=true]
+  overrides: [seeds=5, eval_episodes=100, algo.frames=50000, algo.compile=false, +learner=pre_parity]
   rewards: [original, lisr, eorp, relara, rosa]   # its original reward has no penalty terms: no no_penalty

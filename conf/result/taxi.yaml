@@ -12,10 +12,10 @@ paper_budget: "evolve 50 programs x 100 generations x 10 seeds x 1M frames; comp
 bounds: [0, null]          # Taxi's M: time limit minus steps used at delivery, else 0; never negative
 gp_seeds: [0, 1, 2]
 evolve: [experiment=quick, select.top_k=0, gp.pop=24, gp.generations=6, evaluator.batch=12, gp.fidelity.kind=halving, algo.frames=200000,
-         algo.compile=false, algo.stagger_starts=false, algo.dist=tanh_normal, algo.anneal_lr=true, algo.normalize_obs=true]
+         algo.compile=false, +learner=pre_parity]
 evolved: best              # the best program over the GP seeds joins the comparison
 labels:
   "expr:-1.0": "-1 per step (the paper's evolved)"
 compare:
-  overrides: [seeds=5, eval_episodes=100, algo.frames=200000, algo.compile=false, algo.stagger_starts=false, algo.dist=tanh_normal, algo.anneal_lr=true, algo.normalize_obs=true]
+  overrides: [seeds=5, eval_episodes=100, algo.frames=200000, algo.compile=false, +learner=pre_parity]
   rewards: [original, "expr:-1.0", lisr, eorp, relara, rosa]

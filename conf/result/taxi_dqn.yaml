@@ -18,7 +18,7 @@ evolved: best
 labels:
   "expr:-1.0": "-1 per step (the paper's evolved)"
 compare:
-  overrides: [seeds=5, eval_episodes=100, algo.frames=200000, algo.compile=false, algo.stagger_starts=false, algo.dist=tanh_normal, algo.anneal_lr=true, algo.normalize_obs=true]
+  overrides: [seeds=5, eval_episodes=100, algo.frames=200000, algo.compile=false, +learner=pre_parity]
   rewards: [original, "expr:-1.0"]
 dqn:                       # our DQN with SB3's settings (they live in conf/algo/dqn_sb3.yaml)
   overrides: [algo=dqn_sb3, seeds=5, eval_episodes=100, algo.frames=200000]

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from omegaconf import OmegaConf
 
+from revolverl.analysis.chosen import arms_lines, arms_validation, chosen_lines, evolve_rows, logbook, seed_dirs
 from revolverl.analysis.comparison_figure import comparison_row, plot_comparison
 from revolverl.analysis.plots import plot_curve_panels, plot_tac, plot_violins
 from revolverl.analysis.stats import PERMUTATIONS
@@ -105,20 +106,11 @@ def generations_to_level(logbook: list[dict[str, Any]], level: float, column: st
     return math.inf
 
 
-def _logbook(path: Path) -> list[dict[str, Any]]:
-    with path.open(newline="") as fh:
-        return list(csv.DictReader(fh))
-
-
-def _seed_dirs(folder: Path) -> list[Path]:
-    return sorted((d for d in folder.glob("seed*") if (d / "logbook.csv").is_file()), key=lambda d: int(d.name[4:]))
-
-
 def ablation_summary(folder: Path, level: float) -> dict[str, dict[str, Any]]:
     """Per fitness mode (``ablation/<mode>/``): generations to reach ``level`` of F_post, and the final F_post."""
     out = {}
     for mode in sorted(d.name for d in folder.iterdir() if d.is_dir()):
-        books = [_logbook(d / "logbook.csv") for d in _seed_dirs(folder / mode)]
+        books = [logbook(d / "logbook.csv") for d in seed_dirs(folder / mode)]
         gens = [generations_to_level(b, level) for b in books]
         final = [
             max((float(r["best_F_post"]) for r in b if math.isfinite(float(r["best_F_post"]))), default=math.nan)
@@ -132,26 +124,6 @@ def ablation_summary(folder: Path, level: float) -> dict[str, dict[str, Any]]:
             "final_F_post": ci_dict(final),
         }
     return out
-
-
-def evolve_rows(folder: Path) -> list[dict[str, Any]]:
-    """One row per GP seed (``evolve/seed<s>/``): the best program, its fitness and the generations run."""
-    rows = []
-    for d in _seed_dirs(folder):
-        best = json.loads((d / "best_reward.json").read_text())
-        book = _logbook(d / "logbook.csv")
-        rows.append(
-            {
-                "seed": int(d.name[4:]),
-                "infix": best["infix"],
-                "expression": best["expression"],
-                "fitness": float(best["metadata"]["fitness"]),
-                "generations": int(book[-1]["gen"]),
-                "best_F_post": float(book[-1]["best_F_post"]),
-                "frames": int(float(book[-1]["frames"])),
-            }
-        )
-    return rows
 
 
 def _short(text: str, n: int = 100) -> str:
@@ -218,24 +190,33 @@ def result_tables(folder: str | Path) -> tuple[str, dict[str, Any]]:
         )
         title = f"## {learner}: {cfg['algo'].get('frames')} frames, {cfg['eval_episodes']} evaluation episodes per seed"
         lines += [title, "", *text.splitlines()[2:], ""]
+    if "evolve" in data:
+        lines += chosen_lines(data["evolve"], data.get("compare", {}).get("rewards"))
     if (folder / "ablation").is_dir():
-        level = float(meta.get("ablation", {}).get("level", 0.0))
-        abl = ablation_summary(folder / "ablation", level)
-        data["ablation"] = {"level": level, "modes": abl}
-        lines += [
-            f"## F_train ablation: generations until the best F_post so far reaches {level:g}",
-            "",
-            "Mean [95% t-interval] over the GP seeds that reach it.",
-            "",
-            "| fitness.mode | GP seeds | reached | generations to level | best F_post of the run |",
-            "| --- | --- | --- | --- | --- |",
-        ]
-        lines += [
-            f"| `{m}` | {a['seeds']} | {a['reached']} | {fmt_ci(a['generations'], interval=True)} "
-            f"| {fmt_ci(a['final_F_post'], interval=True)} |"
-            for m, a in abl.items()
-        ]
-        lines.append("")
+        spec = meta.get("ablation", {})
+        level = spec.get("level")
+        if level is not None:
+            level = float(level)
+            abl = ablation_summary(folder / "ablation", level)
+            data["ablation"] = {"level": level, "modes": abl}
+            lines += [
+                f"## F_train ablation: generations until the best F_post so far reaches {level:g}",
+                "",
+                "Mean [95% t-interval] over the GP seeds that reach it.",
+                "",
+                "| fitness.mode | GP seeds | reached | generations to level | best F_post of the run |",
+                "| --- | --- | --- | --- | --- |",
+            ]
+            lines += [
+                f"| `{m}` | {a['seeds']} | {a['reached']} | {fmt_ci(a['generations'], interval=True)} "
+                f"| {fmt_ci(a['final_F_post'], interval=True)} |"
+                for m, a in abl.items()
+            ]
+            lines.append("")
+        arms = arms_validation(folder / "ablation", list(spec.get("arms") or spec.get("modes") or []))
+        if arms is not None:
+            data["arms"] = arms
+            lines += arms_lines(arms)
     if len(data) == 2:
         raise ValueError(f"{folder} holds no evolve run, comparison or ablation")
     return "\n".join(lines).rstrip("\n") + "\n", data
@@ -315,24 +296,24 @@ def result_figures(folder: str | Path, bounds: tuple[float | None, float | None]
                     legend=False,  # the tick labels name each violin; a legend covered the tallest
                 )
             )
-    if "ablation" in data:
-        level = data["ablation"]["level"]
+    if "ablation" in data or "arms" in data:  # the search's progress per arm: best F_post so far, per GP seed
+        named = "arms" in data and "ablation" not in data
         curves = {}
-        for mode in data["ablation"]["modes"]:
+        for arm in data["arms"]["arms"] if named else data["ablation"]["modes"]:
             seeds = []
-            for d in _seed_dirs(folder / "ablation" / mode):
-                book = _logbook(d / "logbook.csv")
+            for d in seed_dirs(folder / "ablation" / arm):
+                book = logbook(d / "logbook.csv")
                 post = np.fmax.accumulate(np.array([float(r["best_F_post"]) for r in book]))
                 seeds.append((np.array([float(r["gen"]) for r in book]), np.nan_to_num(post, nan=0.0)))
-            curves[f"fitness.mode={mode}"] = seeds
+            curves[arm if named else f"fitness.mode={arm}"] = seeds
         written.append(
             plot_curve_panels(
-                {f"{env}: F_train ablation": curves},
+                {f"{env}: {'arms' if named else 'F_train ablation'}": curves},
                 folder / "ablation.png",
                 bounds=bounds,
                 xlabel="generation",
-                ylabel="best F_post so far",
-                level=level,
+                ylabel="best F_post so far (search)",
+                level=None if named else data["ablation"]["level"],
             )
         )
     return written

@@ -12,7 +12,8 @@ and figures. Stages:
 2. ``compare`` (PPO), ``dqn`` (our DQN) and ``sb3_dqn`` (stable-baselines3's DQN through
    :class:`~revolverl.envs.wrapper.EvolvedRewardWrapper`, ``algo=sb3_dqn``): the rewards on the
    comparison seeds, each a :func:`revolverl.compare`;
-3. ``ablation``: evolves per fitness mode and GP seed (the F_train ablation).
+3. ``ablation``: evolves per arm and GP seed: the F_train ablation's fitness modes, or named levers
+   (seeding the search, reward scale), compared by their validated outcome.
 """
 
 from __future__ import annotations
@@ -32,9 +33,12 @@ from omegaconf import DictConfig, OmegaConf
 
 from revolverl.analysis.aggregate import aggregate_book
 from revolverl.analysis.book import COMPARISONS, JOURNAL, result_figures, table2_book, write_tables
+from revolverl.analysis.chosen import selection_book
 from revolverl.api.compare import compare
+from revolverl.api.config import CompareConfig, EvolveConfig, load
 from revolverl.api.evolve import CHECKPOINTS, evolve
 from revolverl.api.result_config import ReproduceConfig
+from revolverl.api.runs import plain
 from revolverl.runtime.config import structured
 from revolverl.runtime.files import atomic_write_text, write_json
 
@@ -46,7 +50,12 @@ EVOLVE_FILES = (
     "config.yaml",
     "original_reward.json",
     "validation.json",
+    "evaluations.settings.json",
+    "validation.settings.json",
 )
+EVOLVE_JOURNALS = ("evaluations.jsonl", "validation.jsonl")  # gzipped into ``out``: every training's record
+IGNORED = ("resume", "evaluator", "logger")  # where and how a stage ran, not what it trained
+COMPARE_IGNORED = ("rewards", "seeds", "permutations", "threshold")  # a comparison may grow; statistics only
 
 
 @dataclass
@@ -62,7 +71,7 @@ class ResultPlan:
         compare, dqn, sb3_dqn: ``revolverl.compare`` configs (their ``rewards`` get the evolved programs),
             or None: PPO, our DQN, stable-baselines3's DQN
             (:data:`revolverl.analysis.book.COMPARISONS`).
-        ablation: fitness mode -> GP seed -> the evolve config.
+        ablation: arm (a fitness mode, or a named lever) -> GP seed -> the evolve config.
         evolved: ``best`` (the best program over GP seeds) or ``all`` (each seed's) in the comparisons.
         labels: short names of fixed rewards (``expr:-1.0`` -> ``-1 per step``).
         bounds: the end-goal metric's range, for the figures' bands.
@@ -132,7 +141,8 @@ def plan(config: DictConfig, command: str = "") -> ResultPlan:
         a = r.ablation
         base = [*env, *a.evolve, *extra.evolve]
         p.ablation = {
-            m: {int(s): stage("config", [*base, f"fitness.mode={m}", f"seed={s}"]) for s in a.gp_seeds} for m in a.modes
+            arm: {int(s): stage("config", [*base, *over, f"seed={s}"]) for s in a.gp_seeds}
+            for arm, over in a.arm_overrides().items()
         }
     return p
 
@@ -145,8 +155,18 @@ def _copy(src: Path, dst: Path, names: tuple[str, ...]) -> None:
 
 
 def _evolve_stage(cfg: dict[str, Any], work: Path, out: Path, progress: bool) -> dict[str, Any]:
-    """One evolve (resumed when its folder holds a checkpoint, skipped when finished); its best program."""
+    """One evolve (resumed when its folder holds a checkpoint, skipped when finished, here or in ``out``); its best
+    program.
+
+    An evolve that finished elsewhere (its files committed under ``out``, ``work`` empty on this machine)
+    is not trained again: its record comes from ``out``'s ``best_reward.json``, once ``out``'s
+    ``config.yaml`` is checked against ``cfg`` (:func:`_check_committed`).
+    """
     done = work / "done.json"
+    if not done.is_file() and (out / "best_reward.json").is_file():
+        _check_committed(out, cfg, EvolveConfig)
+        work.mkdir(parents=True, exist_ok=True)
+        write_json(done, _best_of(out))
     if not done.is_file():
         cfg = copy.deepcopy(cfg)
         if (work / CHECKPOINTS[0]).is_file():
@@ -157,25 +177,71 @@ def _evolve_stage(cfg: dict[str, Any], work: Path, out: Path, progress: bool) ->
             record |= {"advantage": result.validation.best.mean, "verdict": result.validation.verdict}
         write_json(done, record)
     _copy(work, out, EVOLVE_FILES)
+    for name in EVOLVE_JOURNALS:
+        if (work / name).is_file():
+            _gzip(work / name, out / f"{name}.gz")
     return json.loads(done.read_text())
 
 
+def _check_committed(out: Path, cfg: dict[str, Any], schema: type, ignored: tuple[str, ...] = ()) -> None:
+    """Refuse a stage's committed files (``out``) made with other settings than ``cfg``.
+
+    Both configs load through the schema, so a key added since the files were made takes its default
+    on both sides; ``resume``, ``evaluator`` and ``logger`` (where and how it ran) and ``ignored`` are not
+    compared.
+
+    Raises:
+        ValueError: naming each differing key, its committed and its planned value.
+    """
+    path = out / "config.yaml"
+    before = plain(load(schema, OmegaConf.load(path))) if path.is_file() else {}
+    now = plain(load(schema, cfg))
+    changed = [
+        f"{k}: {a!r} -> {b!r}"
+        for k, a, b in _flat_differences(before, now)
+        if k.split(".")[0] not in (*IGNORED, *ignored)
+    ]
+    if changed:
+        raise ValueError(
+            f"{str(out)!r} holds a finished stage made with other settings ({'; '.join(changed[:6])}"
+            f"{'; ...' if len(changed) > 6 else ''}): remove that folder to train it again, or give another out="
+        )
+
+
+def _flat_differences(a: Any, b: Any, prefix: str = "") -> list[tuple[str, Any, Any]]:
+    """``(dotted key, a's value, b's value)`` for every leaf where two nested dicts differ."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return [d for k in sorted(a.keys() | b.keys()) for d in _flat_differences(a.get(k), b.get(k), f"{prefix}{k}.")]
+    return [] if a == b else [(prefix.rstrip("."), a, b)]
+
+
 def _compare_stage(cfg: dict[str, Any], work: Path, out: Path, progress: bool) -> None:
+    """One comparison, resumed from ``work``'s journal, or from ``out``'s committed one when ``work`` has none."""
     cfg = copy.deepcopy(cfg)
+    if not (work / "runs.jsonl").is_file() and (out / JOURNAL).is_file():  # finished or stopped elsewhere
+        _check_committed(out, cfg, CompareConfig, COMPARE_IGNORED)
+        work.mkdir(parents=True, exist_ok=True)
+        (work / "runs.jsonl").write_bytes(gzip.decompress((out / JOURNAL).read_bytes()))
+        _copy(out, work, ("config.yaml", "runs.settings.json"))
     if (work / "runs.jsonl").is_file():
         cfg["resume"] = str(work)
     compare(cfg, out=work, progress=progress)
     _copy_comparison(work, out)
 
 
+def _gzip(src: Path, dst: Path) -> None:
+    """``src`` gzipped into ``dst`` without a timestamp (the same runs, the same bytes)."""
+    dst.write_bytes(gzip.compress(src.read_bytes(), compresslevel=9, mtime=0))
+
+
 def _copy_comparison(work: Path, out: Path) -> None:
-    """A comparison's settings and its journal, gzipped without a timestamp (the same runs, the same bytes).
+    """A comparison's settings and its journal, gzipped (:func:`_gzip`); also what a stopped comparison has so far.
 
     Blackjack's 60 trainings of ~68k episodes keep every training episode's fitness (the stability
     column): 25 MB as text, 1.6 MB compressed.
     """
-    _copy(work, out, ("config.yaml",))
-    (out / JOURNAL).write_bytes(gzip.compress((work / "runs.jsonl").read_bytes(), compresslevel=9, mtime=0))
+    _copy(work, out, ("config.yaml", "runs.settings.json"))
+    _gzip(work / "runs.jsonl", out / JOURNAL)
     (out / "runs.jsonl").unlink(missing_ok=True)  # an older book's uncompressed copy
 
 
@@ -192,7 +258,8 @@ def reproduce(plan: ResultPlan, progress: bool = True) -> list[Path]:
         progress: show progress bars.
 
     Returns:
-        ``tables.md``, ``tables.json``, ``tables.csv``, the PNGs, ``docs/results/table2.md`` and, where the
+        ``tables.md``, ``tables.json``, ``tables.csv``, the PNGs, ``docs/results/table2.md``, where a result is
+        validated ``docs/results/selection.md`` (the chosen programs from search to fresh seeds) and, where the
         book compares an evolved reward with the original, ``docs/results/aggregate.md`` and ``.png``.
 
     Raises:
@@ -231,12 +298,12 @@ def reproduce(plan: ResultPlan, progress: bool = True) -> list[Path]:
         if cfg is not None:
             cfg = {**cfg, "rewards": _with_evolved(cfg.get("rewards", ["original"]), evolved)}
             _compare_stage(cfg, plan.work / name, out / name, progress)
-    for mode, seeds in sorted(plan.ablation.items()):
+    for mode, seeds in plan.ablation.items():  # in the config's order: the first arm is the reference
         for s, c in sorted(seeds.items()):
             _evolve_stage(c, plan.work / "ablation" / mode / f"seed{s}", out / "ablation" / mode / f"seed{s}", progress)
     write_tables(out)
     figures = result_figures(out, plan.bounds)
-    book = [table2_book(out.parent)]
+    book = [table2_book(out.parent), *filter(None, [selection_book(out.parent)])]
     try:  # the aggregate across the book's tasks needs rliable (the dev extra)
         if aggregate_book(out.parent) is not None:
             book += [out.parent / "aggregate.md", out.parent / "aggregate.png"]
@@ -262,23 +329,25 @@ def best_seed(bests: dict[int, dict[str, Any]]) -> int:
     return max(bests, key=lambda s: bests[s]["advantage"] if validated else bests[s]["fitness"])
 
 
+def _best_of(folder: Path) -> dict[str, Any]:
+    """An evolve folder's best program (``best_reward.json``): expression, infix, search fitness and, validated,
+    its advantage over the original reward and the verdict (what :func:`_evolve_stage` records)."""
+    data = json.loads((folder / "best_reward.json").read_text())
+    meta = data["metadata"]
+    found = {"expression": data["expression"], "infix": data["infix"], "fitness": float(meta["fitness"])}
+    if "validation" in meta:  # the chosen program's advantage over the original reward
+        validation = meta["validation"]
+        found |= {"advantage": validation["candidates"][validation["chosen"]]["mean"], "verdict": meta["verdict"]}
+    return found
+
+
 def _bests_of(result: Path) -> dict[int, dict[str, Any]]:
-    """The best program of each GP seed of a result folder's ``evolve/seed<s>/best_reward.json``.
+    """The best program of each GP seed of a result folder (``evolve/seed<s>/``, :func:`_best_of`).
 
     Raises:
         ValueError: the folder has no evolve run (run that result first).
     """
-    found = {}
-    for path in sorted(result.glob("evolve/seed*/best_reward.json")):
-        data = json.loads(path.read_text())
-        found[int(path.parent.name[4:])] = {
-            "expression": data["expression"],
-            "infix": data["infix"],
-            "fitness": float(data["metadata"]["fitness"]),
-        }
-        if "validation" in data["metadata"]:  # the chosen program's advantage over the original reward
-            validation = data["metadata"]["validation"]
-            found[int(path.parent.name[4:])]["advantage"] = validation["candidates"][validation["chosen"]]["mean"]
+    found = {int(p.parent.name[4:]): _best_of(p.parent) for p in sorted(result.glob("evolve/seed*/best_reward.json"))}
     if not found:
         raise ValueError(
             f"evolved_from={str(result)!r} has no evolve/seed*/best_reward.json: reproduce that result first"

@@ -30,16 +30,22 @@ class StageConfig:
 
 @dataclass
 class AblationConfig:
-    """The F_train ablation of a result: evolves per fitness mode and GP seed.
+    """An ablation of a result: evolves per arm and GP seed, each arm the shared evolve with its own overrides.
+
+    The F_train ablation's arms are its fitness modes (``modes``: arm ``total`` is ``fitness.mode=total``);
+    ``arms`` names any other levers (``seeded: [gp.seed_programs=[original]]``) and then replaces
+    ``modes``. The first arm is the reference of the arms' validation table.
 
     Attributes:
-        modes: the fitness modes compared (``total``, ``post``, ``train``).
-        gp_seeds: the GP seeds of each mode.
-        level: the F_post the ablation's "generations to reach" counts to.
+        modes: the fitness modes compared (``total``, ``post``, ``train``), where ``arms`` is empty.
+        arms: arm name -> its overrides, after ``evolve``'s (``{}``: the arms are ``modes``).
+        gp_seeds: the GP seeds of each arm.
+        level: the F_post the ablation's "generations to reach" counts to (null: no such table).
         evolve: the evolves' overrides, after ``env=<env>``.
     """
 
     modes: list[str] = field(default_factory=lambda: ["total", "post"])
+    arms: dict[str, list[str]] = field(default_factory=dict)
     gp_seeds: list[int] = field(default_factory=lambda: [0])
     level: float | None = None
     evolve: list[str] = field(default_factory=list)
@@ -47,6 +53,12 @@ class AblationConfig:
     def __post_init__(self):
         bad = [m for m in self.modes if m not in FITNESS_MODES]
         check_value(not bad, "result.ablation.modes", list(self.modes), f"fitness modes among {list(FITNESS_MODES)}")
+        names = [a for a in self.arms if not a.replace("_", "").isalnum()]
+        check_value(not names, "result.ablation.arms", list(self.arms), "names of letters, digits and _ (folders)")
+
+    def arm_overrides(self) -> dict[str, list[str]]:
+        """Arm name -> its overrides: ``arms``, else one arm per fitness mode."""
+        return {k: list(v) for k, v in self.arms.items()} or {m: [f"fitness.mode={m}"] for m in self.modes}
 
 
 @dataclass
