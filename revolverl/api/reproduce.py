@@ -225,8 +225,11 @@ def _compare_stage(cfg: dict[str, Any], work: Path, out: Path, progress: bool) -
         _copy(out, work, ("config.yaml", "runs.settings.json"))
     if (work / "runs.jsonl").is_file():
         cfg["resume"] = str(work)
-    compare(cfg, out=work, progress=progress)
-    _copy_comparison(work, out)
+    try:
+        compare(cfg, out=work, progress=progress)
+    finally:  # a stopped comparison leaves what it trained in ``out`` too, to commit and resume elsewhere
+        if (work / "runs.jsonl").is_file():
+            _copy_comparison(work, out)
 
 
 def _gzip(src: Path, dst: Path) -> None:
@@ -235,7 +238,7 @@ def _gzip(src: Path, dst: Path) -> None:
 
 
 def _copy_comparison(work: Path, out: Path) -> None:
-    """A comparison's settings and its journal, gzipped (:func:`_gzip`); also what a stopped comparison has so far.
+    """A comparison's settings and its journal so far, gzipped (:func:`_gzip`).
 
     Blackjack's 60 trainings of ~68k episodes keep every training episode's fitness (the stability
     column): 25 MB as text, 1.6 MB compressed.
