@@ -8,9 +8,10 @@ policy, a constant rate, no observation normalisation; SB3's the same, ``bench/_
 thread (``--threads``). Prints the aggregate training frames per second (all learners' frames over the
 wall time, set-up included) of each and the ratio population / sequential last. For a
 MuJoCo task it also probes the raw physics rate (``mj_step`` of ``frame_skip`` substeps on
-the task's model) before and after each timed span, with as many processes side by side as the
-span runs, prints each probe, their spread and the span's share of the raw rate, and judges a span
-invalid (``INVALID RUN``) when its probes moved by more than :data:`DRIFT` (15%);
+the task's model) before and after each timed span (SB3's too), with as many processes side by side
+as the span runs, prints each probe, their spread and the span's share of the raw rate, and judges a span
+invalid (``INVALID RUN``) when its probes moved by more than :data:`DRIFT` (15%); it also prints the
+population's ratio to SB3 at one machine speed (each rate over the one-process probes around it);
 ``--profile`` times the population's phases (physics, vectorised step, resets, policy,
 update) with wall-clock timers around them. ``--compile`` is ``algo.compile`` (``auto``, the default:
 each training as :func:`revolverl.rl.core.compiles` decides; ``true``, also a bare ``--compile``; ``false``).
@@ -317,26 +318,30 @@ def main() -> None:
     print(f"{args.task}: K={args.k}, {args.frames} frames per learner, {args.num_envs} envs per learner, "
           f"batches of {args.frames_per_batch}, minibatches of {args.minibatch_size}, "
           f"--compile {args.compile}: the population {'compiles' if compiled else 'is eager'}")  # fmt: skip
-    if args.sb3:
-        peer = sb3_fps(args, args.sequential_runs)
-        print(f"SB3 PPO, sequential:             {peer:9.0f} frames/s")
-    if args.sequential_runs > 0:
-        seq = sequential_fps(args, args.sequential_runs)
-        print(f"RevolveRL ppo.train, sequential: {seq:9.0f} frames/s  ({args.sequential_runs} runs)")
     from revolverl.envs.simulators import MujocoSim, simulator_of
     from revolverl.tasks.mujoco import MujocoTask
 
     task = make_task(args)
     mujoco = isinstance(task, MujocoTask)
-    # the raw rate before and after each span, probed by as many processes as the span runs: this VM's speed
-    # drifts by 20% within minutes, so a span's share is taken against the probes around it, and a span whose
-    # probes moved more than DRIFT is judged invalid
+    # the raw rate before and after each span (the peer's too), probed by as many processes as the span runs:
+    # this VM's speed drifts by 20-60% within minutes, so a span's share is taken against the probes around it,
+    # and a span whose probes moved more than DRIFT is judged invalid
     valid = True
+    if args.sb3:
+        around_peer = raw_rates(args, 1) if mujoco else []
+        peer = sb3_fps(args, args.sequential_runs)
+        print(f"SB3 PPO, sequential:             {peer:9.0f} frames/s")
+        if mujoco:
+            around_peer += raw_rates(args, 1)
+            valid &= judge("SB3 run", around_peer[:1], around_peer[1:])
+    if args.sequential_runs > 0:
+        seq = sequential_fps(args, args.sequential_runs)
+        print(f"RevolveRL ppo.train, sequential: {seq:9.0f} frames/s  ({args.sequential_runs} runs)")
     probes = raw_rates(args, 1) if mujoco else []
     pop = population_fps(args)
     print(f"RevolveRL population (K={args.k}):   {pop:9.0f} frames/s")
     if mujoco:
-        after = raw_rates(args, 1)
+        after = after_pop = raw_rates(args, 1)
         valid &= judge("population", probes, after)
         cores = os.cpu_count() or 1
         kind = "batched" if simulator_of(task) is MujocoSim else "gymnasium"
@@ -369,6 +374,10 @@ def main() -> None:
         print(f"ratio (population / SB3): {pop / peer:.2f}x")
         if args.processes > 1:
             print(f"ratio ({args.processes} populations side by side / SB3): {side / peer:.2f}x")
+        if mujoco:  # each span's rate over the one-process raw rate around it: the ratio at one machine speed
+            speed = np.mean(around_peer) / np.mean([*probes, *after_pop])
+            print(f"ratio at the SB3 run's machine speed (one-process probes; the VM's drift between the spans "
+                  f"divided out, x{speed:.2f}): population / SB3 {pop / peer * speed:.2f}x")  # fmt: skip
     if args.sequential_runs > 0:
         print(f"ratio (population / sequential): {pop / seq:.2f}x")
 

@@ -287,7 +287,7 @@ def test_named_arms_are_compared_by_their_validated_outcome(tmp_path: Path):
     assert vs["difference"] == pytest.approx(np.mean(posts["seeded"]) - np.mean(posts["plain"]))
     text = (plan.out / "tables.md").read_text()
     assert "## Arms, by their validated outcome" in text and "| `seeded` | 0, 1 |" in text
-    assert "F_train ablation" not in text and (plan.out / "ablation.png").is_file()
+    assert "F_train ablation" not in text and (plan.out / "arms.png").is_file()
     check_result(plan.out)
 
 

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from omegaconf import OmegaConf
 
+from revolverl.analysis.arms_figure import plot_arms
 from revolverl.analysis.chosen import arms_lines, arms_validation, chosen_lines, evolve_rows, logbook, seed_dirs
 from revolverl.analysis.comparison_figure import comparison_row, plot_comparison
 from revolverl.analysis.plots import plot_curve_panels, plot_tac, plot_violins
@@ -296,24 +297,25 @@ def result_figures(folder: str | Path, bounds: tuple[float | None, float | None]
                     legend=False,  # the tick labels name each violin; a legend covered the tallest
                 )
             )
-    if "ablation" in data or "arms" in data:  # the search's progress per arm: best F_post so far, per GP seed
-        named = "arms" in data and "ablation" not in data
+    if "arms" in data:  # what each arm's search hands back, per GP seed
+        written.append(plot_arms(data["arms"], folder / "arms.png", f"{env}: the arms' validated outcome"))
+    if "ablation" in data:  # the F_train ablation: the search's progress per mode, best F_post so far
         curves = {}
-        for arm in data["arms"]["arms"] if named else data["ablation"]["modes"]:
+        for arm in data["ablation"]["modes"]:
             seeds = []
             for d in seed_dirs(folder / "ablation" / arm):
                 book = logbook(d / "logbook.csv")
                 post = np.fmax.accumulate(np.array([float(r["best_F_post"]) for r in book]))
                 seeds.append((np.array([float(r["gen"]) for r in book]), np.nan_to_num(post, nan=0.0)))
-            curves[arm if named else f"fitness.mode={arm}"] = seeds
+            curves[f"fitness.mode={arm}"] = seeds
         written.append(
             plot_curve_panels(
-                {f"{env}: {'arms' if named else 'F_train ablation'}": curves},
+                {f"{env}: F_train ablation": curves},
                 folder / "ablation.png",
                 bounds=bounds,
                 xlabel="generation",
-                ylabel="best F_post so far (search)",
-                level=None if named else data["ablation"]["level"],
+                ylabel="best F_post so far",
+                level=data["ablation"]["level"],
             )
         )
     return written
