@@ -30,7 +30,7 @@ def plot_arms(data: dict[str, Any], path: str | os.PathLike[str], title: str, dp
     arms = data["arms"]
     seeds = sorted({s for a in arms.values() for s in a["gp_seeds"]})
     color = dict(zip(seeds, colors_for(len(seeds)), strict=True))
-    fig = new_figure((1.8 + 1.9 * len(arms), 4.5))
+    fig = new_figure((max(6.0, 1.8 + 1.9 * len(arms)), 4.5))
     ax = fig.subplots()
     for x, a in enumerate(arms.values()):
         offsets = np.linspace(-0.18, 0.18, len(a["gp_seeds"])) if len(a["gp_seeds"]) > 1 else [0.0]
@@ -43,8 +43,8 @@ def plot_arms(data: dict[str, Any], path: str | os.PathLike[str], title: str, dp
     ax.set_xticks(range(len(arms)), list(arms))
     ax.set_xlim(-0.6, len(arms) - 0.4)
     ax.set_ylabel("F_post on the validation seeds")
-    ax.set_title(f"{title}: filled, the chosen program; hollow, the original reward; bar, the arm's mean")
-    ax.title.set_fontsize("small")
+    ax.set_title(f"{title}\nfilled: the chosen program; hollow: the original reward; bar: the arm's mean",
+                 fontsize="small")  # fmt: skip
     ax.grid(axis="y", alpha=0.3)
     ax.legend(fontsize="small", loc="best")
     return save_figure(fig, path, dpi, False)
