@@ -150,15 +150,22 @@ def test_validation_killed_by_sigkill_and_resumed_retrains_nothing(tmp_path):
     assert proc.returncode == 0 and [(r.key, r.seed) for r in read_journal(journal)] == after
 
 
-def test_committed_results_pin_the_search_choice():
-    # the results this protocol did not re-run keep select.top_k=0, so their committed runs still regenerate
+def test_committed_results_pin_the_search_choice_or_validate():
+    # a result either keeps the choice before validation (select.top_k=0, with the learner before issue 34
+    # pinned: the results not re-run, so their committed runs still regenerate) or validates every evolve
+    # (the re-run protocol of issue 35, on the default learner)
     from _recipes import ROOT as REPO
     from _recipes import result_plan
 
-    evolves = 0
+    kinds = {}
     for name in sorted(p.stem for p in (REPO / "conf" / "result").glob("*.yaml")):
         p, _ = result_plan(name)
         configs = [*p.evolves.values(), *(c for seeds in p.ablation.values() for c in seeds.values())]
-        assert all(c["select"]["top_k"] == 0 for c in configs), name
-        evolves += len(configs)
-    assert evolves >= 30  # eight results of 3 GP seeds and two ablations of 2 modes x 5
+        if not configs:
+            continue
+        validated = {c["select"]["top_k"] > 0 for c in configs}
+        assert len(validated) == 1, name
+        pinned = {c["algo"]["stagger_starts"] is False for c in configs}  # +learner=pre_parity
+        assert pinned == {not validated.pop()}, name
+        kinds[name] = configs[0]["select"]["top_k"]
+    assert kinds["hopper"] == kinds["swimmer"] == 4 and kinds["ant"] == kinds["taxi"] == 0

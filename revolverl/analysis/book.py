@@ -23,7 +23,15 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from revolverl.analysis.arms_figure import plot_arms
-from revolverl.analysis.chosen import arms_lines, arms_validation, chosen_lines, evolve_rows, logbook, seed_dirs
+from revolverl.analysis.chosen import (
+    arms_lines,
+    arms_validation,
+    chosen_lines,
+    evolve_rows,
+    logbook,
+    seed_dirs,
+    short,
+)
 from revolverl.analysis.comparison_figure import comparison_row, plot_comparison
 from revolverl.analysis.plots import plot_curve_panels, plot_tac, plot_violins
 from revolverl.analysis.stats import PERMUTATIONS
@@ -127,10 +135,6 @@ def ablation_summary(folder: Path, level: float) -> dict[str, dict[str, Any]]:
     return out
 
 
-def _short(text: str, n: int = 100) -> str:
-    return text if len(text) <= n else text[: n - 3] + "..."
-
-
 def for_table2(summary: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
     """The summary keyed for Table II: only the evolved programs count as RevolveRL (``expr:-1.0`` by its label)."""
     return {
@@ -169,7 +173,7 @@ def result_tables(folder: str | Path) -> tuple[str, dict[str, Any]]:
             "| --- | --- | --- | --- | --- | --- |",
         ]
         lines += [
-            f"| {r['seed']} | `{_short(r['infix'])}` | {r['fitness']:.4g} | {r['best_F_post']:.4g} "
+            f"| {r['seed']} | `{short(r['infix'])}` | {r['fitness']:.4g} | {r['best_F_post']:.4g} "
             f"| {r['generations']} | {r['frames']:,} |"
             for r in rows
         ]

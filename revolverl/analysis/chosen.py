@@ -194,7 +194,7 @@ def arms_lines(data: dict[str, Any]) -> list[str]:
             if vs is None
             else f"{vs['difference']:+.4g}, p = {vs['seed_pvalue']:.3g}, {vs['seeds_ahead']}/{vs['seeds_paired']}"
         )
-        programs = "; ".join(f"`{_short(p)}`" for p in e["programs"])
+        programs = "; ".join(f"`{short(p, 60)}`" for p in e["programs"])
         lines.append(
             f"| `{a}` | {', '.join(map(str, e['gp_seeds']))} | {programs} | {_nums(e['search_F_post'])} "
             f"| {_nums(e['validation_F_post'])} (mean {_num(e['validation_F_post_ci']['mean'])}) "
@@ -208,7 +208,8 @@ def _nums(xs: list[float], spec: str = ".3g") -> str:
     return ", ".join(format(x, spec) if math.isfinite(x) else "n/a" for x in xs)
 
 
-def _short(text: str, n: int = 60) -> str:
+def short(text: str, n: int = 100) -> str:
+    """``text`` cut to ``n`` characters, ``...`` marking the cut (a program's form in a table cell)."""
     return text if len(text) <= n else text[: n - 3] + "..."
 
 
@@ -259,7 +260,7 @@ def selection_book(root: str | Path) -> Path | None:
         a, seeds = r["advantage"], r["fresh_seeds"]
         ci = f"{a['mean']:+.3g} [{_num(a['low'])}, {_num(a['high'])}]"
         lines.append(
-            f"| `{r['result']}` (GP seed {r['gp_seed']}) | `{_short(r['program'], 80)}` | {_num(r['search_F_post'])} "
+            f"| `{r['result']}` (GP seed {r['gp_seed']}) | `{short(r['program'], 80)}` | {_num(r['search_F_post'])} "
             f"| {ci} | {r['verdict']} | {min(seeds)}-{max(seeds)} | {_num(r['F_post'])} / {_num(r['original_F_post'])} "
             f"| {r['seed_pvalue']:.3g} | {r['fresh_verdict']} |"
         )

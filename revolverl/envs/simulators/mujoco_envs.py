@@ -20,6 +20,7 @@ that are not scalars (Humanoid's tendon arrays) or cost a norm per sub-env
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
@@ -217,8 +218,9 @@ def _inverted_pendulum(e: gym.Env, r: dict[str, np.ndarray], action: np.ndarray)
 
 
 def _pow2(v: np.ndarray) -> np.ndarray:
-    # a numpy scalar's v ** 2 is pow(v, 2.0); an array's v ** 2 is v * v, which can differ in the last bit
-    return np.power(v, np.full_like(v, 2.0))
+    # gymnasium squares numpy scalars: v ** 2 is the C library's pow(v, 2.0). An array's v ** 2 is v * v, and
+    # np.power on an AVX-512 CPU takes a SIMD pow; both can differ from it in the last bit. math.pow is that pow.
+    return np.array([math.pow(x, 2.0) for x in v.tolist()], dtype=np.float64).reshape(v.shape)
 
 
 def _inverted_double_pendulum(e: gym.Env, r: dict[str, np.ndarray], action: np.ndarray) -> Outcome:
