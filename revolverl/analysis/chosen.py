@@ -117,12 +117,12 @@ def chosen_lines(rows: list[dict[str, Any]], summary: dict[str, dict[str, Any]] 
         "| verdict | fresh seeds: program / original | p (seeds) |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
+    ref = next(iter(summary.values())) if summary else None  # the comparison's reference: the original
     for r in validated:
         v, a = r["validation"], r["validation"]["advantage"]
         ci = f"{a['mean']:+.4g} [{_num(a['low'])}, {_num(a['high'])}]" if math.isfinite(a["mean"]) else "n/a"
         fresh, p = "not compared", ""
         s = (summary or {}).get(f"expr:{r['expression']}")
-        ref = next(iter(summary.values())) if summary else None
         if s is not None and ref is not None:
             fresh = f"{_num(s['F_post']['mean'])} / {_num(ref['F_post']['mean'])}"
             p = f"{s['vs_reference']['seed_pvalue']:.3g} ({s['vs_reference']['verdict']})"
@@ -220,11 +220,11 @@ def selection_rows(root: Path) -> list[dict[str, Any]]:
     for path in sorted(root.glob("*/tables.json")):
         data = json.loads(path.read_text())
         rewards = data.get("compare", {}).get("rewards", {})
+        ref = next(iter(rewards.values()), None)  # the comparison's reference: the original
         for r in data.get("evolve", []):
             s = rewards.get(f"expr:{r['expression']}")
             if "validation" not in r or s is None:
                 continue
-            ref = next(iter(rewards.values()))
             v = r["validation"]
             rows.append({"result": path.parent.name, "env": data["env"], "gp_seed": r["seed"],
                          "program": v["simplified"], "search_F_post": v["search_F_post"],
