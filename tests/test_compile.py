@@ -180,12 +180,15 @@ def test_on_numpy_equals_the_tensor_call():
     raw = make_inputs(32, seed=1)
     arrays = {k: (v if MIXED[k] is bool else v.astype(np.float32)) for k, v in raw.items()}
     tensors = {k: torch.as_tensor(v) for k, v in arrays.items()}
+    uncast = {k: arrays[k].astype(np.float64) for k in arrays}
     with np.errstate(all="ignore"):
         for _ in range(300):
             p = RewardProgram(tb.individual(), MIXED)
             got = p.on_numpy(arrays, 32)
             assert got.dtype == np.float32 and got.shape == (32,)
             assert np.array_equal(got, p(tensors).numpy()), str(p)
+            # uncast inputs (the wrapper's: float64 columns, bool features as 0/1 floats) are cast as loaded
+            assert np.array_equal(p.on_numpy(uncast, 32), got), str(p)
     assert RewardProgram.from_string("-1.5", MIXED).on_numpy({}, 3).tolist() == [-1.5] * 3
     p = RewardProgram.from_string("if_float(is_healthy, ctrl_0, 2.0)", MIXED)
     with pytest.raises(ValueError, match=r"missing features \['is_healthy'\]; the program uses \['ctrl_0', 'is_h"):

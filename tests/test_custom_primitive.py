@@ -70,6 +70,8 @@ def test_parse_print_simplify_compile_and_export(custom, monkeypatch):
     # one env's numpy path (the gymnasium wrapper's) falls back to torch ops alike
     arrays = {k: v.numpy() for k, v in inputs.items()}
     assert p.on_numpy(arrays, 4).tolist() == want.tolist()
+    uncast = {k: v.astype("float64") for k, v in arrays.items()}  # cast as the register machine would
+    assert p.on_numpy(uncast, 4).tolist() == want.tolist()
     with pytest.raises(ValueError, match=r"backend 'numba' cannot run primitives \['ge', 'max'\] \(no VM opcode\)"):
         p(inputs, backend="numba")
 

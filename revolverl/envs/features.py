@@ -63,11 +63,13 @@ class FeaturePlan:
 
     def __call__(
         self, obs: Sequence[torch.Tensor] | None, prev: Sequence[torch.Tensor] | None, action: torch.Tensor,
-        info: dict[str, torch.Tensor],
+        info: dict[str, torch.Tensor], cast: bool = True,
     ) -> dict[str, torch.Tensor]:  # fmt: skip
         """The features ``[E]`` (float32 or bool) from the decoded columns of s' (``obs``) and s (``prev``).
 
-        The inputs are torch tensors or numpy arrays, and so are the outputs."""
+        The inputs are torch tensors or numpy arrays, and so are the outputs. ``cast=False`` leaves each
+        value in its source's dtype (one env's numpy path: the register machine casts as it loads, to the
+        same float32 and bool values, and a cast of a 1-element array costs about as much as the load)."""
         out = {}
         for name, src, j, is_bool in self.plan:
             if src == "action":
@@ -76,5 +78,5 @@ class FeaturePlan:
                 v = info[name]
             else:
                 v = (obs if src == "obs" else prev)[j]
-            out[name] = (v != 0) if is_bool else _float32(v)
+            out[name] = v if not cast else (v != 0) if is_bool else _float32(v)
         return out

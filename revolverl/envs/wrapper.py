@@ -69,12 +69,12 @@ class EvolvedRewardWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     def step(self, action):
         act = np.asarray(action, dtype=self._dtype).reshape(self._shape)
-        self._elapsed += 1  # in place: the step's batch is read here only
+        self._elapsed[0] += 1  # in place (the step's batch is read here only), on the item: a ufunc costs ~1 us
         b = self._sim.step_batch(act, self._elapsed)
         obs, reward, terminated, truncated, info = self._sim.last[0]
         self._fitness = self._metric.update(self._fitness, self.task.metric_term(b), self._elapsed)
         info_features = self.task.info_values(b) if self._plan.needs_info else {}
-        features = self._plan(b.obs.T, b.obs_prev.T, act, info_features)
+        features = self._plan(b.obs.T, b.obs_prev.T, act, info_features, cast=False)  # cast as the VM loads
         info = dict(info)
         info["original_reward"] = float(reward)
         if terminated or truncated:

@@ -249,14 +249,16 @@ class CompiledProgram:
         program's arithmetic on one env); the same values as :meth:`__call__`'s CPU float32 result.
 
         Args:
-            inputs: feature name to ``[n]`` array (bool features as bools); every used feature.
+            inputs: feature name to ``[n]`` array, every used feature: float32 (bool features: bool), or any
+                numeric dtype, cast as loaded (to float32, and to ``!= 0`` for bool features).
             n: the batch size (the size of a program over no features).
 
         Returns:
             float32 ``[n]``, finite.
         """
         if self.torch_only or not self.used:
-            tensors = {k: torch.as_tensor(inputs[k]) for k in self.used if k in inputs}
+            kinds = {k: torch.bool if self.features[k] is bool else torch.float32 for k in self.used}
+            tensors = {k: torch.as_tensor(inputs[k]).to(kinds[k]) for k in self.used if k in inputs}
             return self(tensors, batch_shape=None if tensors else (n,)).numpy()  # a missing one: __call__'s error
         try:
             return self._assembled(torch.float32)(inputs, n, "float32")

@@ -123,7 +123,8 @@ class MujocoTask(Task):
         return sorted(keys)
 
     def info_values(self, b: StepBatch) -> dict[str, np.ndarray]:
-        out = {name: sign * b.info[key] for name, (key, sign) in self.info_map.items()}
+        # a copy or a negation for the usual signs: a ufunc with a Python scalar costs twice as much on one env
+        out = {name: _signed(b.info[key], sign) for name, (key, sign) in self.info_map.items()}
         if self.healthy:
             # these envs terminate exactly when unhealthy (terminate_when_unhealthy, the v5 default),
             # which saves evaluating the is_healthy property a second time per step
@@ -171,6 +172,10 @@ def physics_options(name: str, kw: dict) -> None:
         opts["physics_threads"] = value
     if opts:
         kw["options"] = {**kw.get("options", {}), **opts}
+
+
+def _signed(v: np.ndarray, sign: float) -> np.ndarray:
+    return v.copy() if sign == 1.0 else np.negative(v) if sign == -1.0 else sign * v
 
 
 def _forward(name, env_id, excluded, info_map, healthy, penalty_keys, original, blocks=(), **options):

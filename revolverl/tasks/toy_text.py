@@ -71,7 +71,7 @@ class TaxiTask(Task):
 
     def metric_term(self, b: StepBatch) -> np.ndarray:
         # Taxi terminates only on a successful drop-off
-        return np.where(b.terminated, float(self.max_episode_steps) - b.elapsed, 0.0)
+        return b.terminated * (float(self.max_episode_steps) - b.elapsed)  # np.where's cost twice, on one env
 
 
 # gymnasium's Taxi reward over the features: +20 for the delivery (a drop-off that leaves the passenger at

@@ -41,6 +41,7 @@ class GymSim(Simulator):
         self._raw: list = [None] * num_envs
         self._obs = np.zeros((num_envs, len(task.obs_names)))
         self._info = {k: np.zeros(num_envs) for k in task.info_keys}
+        self._spare = {k: np.zeros(num_envs) for k in task.info_keys}  # the next step's info (double-buffered)
         self.last: list[tuple] = [None] * num_envs
         # a state-index observation decodes by a row of the task's own decode of every state, computed
         # once: the same values, without decode's array arithmetic on every step (Taxi: ~15 us a step)
@@ -52,6 +53,8 @@ class GymSim(Simulator):
         self._needs_seed[:] = True
 
     def _read_info(self, i: int, info: dict) -> None:
+        if not self._info:  # a task without info keys (Taxi): nothing to read, ~0.4 us a step of one env
+            return
         for k, v in self.task.read_info(self.envs[i], info).items():
             self._info[k][i] = v
 
@@ -96,7 +99,9 @@ class GymSim(Simulator):
         """
         n = self.num_envs
         rewards, terminated, truncated = np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
-        info_prev, obs_prev = {k: v.copy() for k, v in self._info.items()}, self._obs
+        # s's info is the last step's buffer; s' fills the other, whose every key of every env this step writes
+        info_prev, obs_prev = self._info, self._obs
+        self._info, self._spare = self._spare, info_prev
         for i, env in enumerate(self.envs):
             out = env.step(act[i])
             self.last[i] = out
