@@ -11,7 +11,7 @@ from scipy import stats as sps
 
 from revolverl.analysis.aggregate import aggregate, plot_aggregate, task_scores
 from revolverl.analysis.stats import paired_permutation_test, seed_permutation_test, seeds_won
-from revolverl.analysis.summary import markdown, seed_tests, seed_verdict, summarize
+from revolverl.analysis.summary import fmt_ci, markdown, seed_tests, seed_verdict, summarize
 from revolverl.evaluation.records import RunRecord
 
 
@@ -140,6 +140,33 @@ def test_summary_verdict_rests_on_the_seed_test(shift, expected):
     text = markdown(summary, "mock", "PPO", 5, 0.9)
     row = next(line for line in text.splitlines() if line.startswith("| `expr:x` |") and "/5 |" in line)
     assert f"| {vs['seeds_won']}/5 | {expected} |" in row and "p (pooled episodes)" in text
+
+
+def test_a_reported_metric_is_tabled_and_tested_at_seed_level():
+    # a metric the task reports beside M (Bipedal Walker's hull distance): per-seed means of the evaluation
+    # episodes, the seed-level test against the reference, a table beside F_post's; absent without one
+    runs = []
+    for reward, offset in (("original", 0.0), ("expr:x", 3.0)):
+        for seed in range(500, 505):
+            ep = {"fitness": [-1.0, -1.0], "return": [0.0, 1.0], "hull_distance": [offset + seed - 500, offset + 0.5]}
+            runs.append(RunRecord(seed=seed, reward=reward, F_post=-1.0, episodes=ep))
+    summary = summarize(runs, ["original", "expr:x"], n_permutations=2000)
+    rep = summary["expr:x"]["reported"]["hull_distance"]
+    x = [3.0 + (k + 0.5) / 2 for k in range(5)]
+    y = [(k + 0.5) / 2 for k in range(5)]
+    assert rep["per_seed"] == {"seed": list(range(500, 505)), "value": x}
+    assert rep["mean"]["mean"] == pytest.approx(np.mean(x))
+    vs = rep["vs_reference"]
+    assert vs["seed_pvalue"] == pytest.approx(scipy_unpaired(x, y), abs=1e-12) and vs["verdict"] == "better"
+    assert summary["original"]["reported"]["hull_distance"]["vs_reference"] is None
+    assert summary["expr:x"]["vs_reference"]["verdict"] == "no difference"  # M itself cannot tell them apart
+    text = markdown(summary, "bipedal_walker", "PPO", 5, 0.9)
+    assert "Reported beside M: `hull_distance`" in text
+    assert f"| `expr:x` | {fmt_ci(rep['mean'])} | +3 | {vs['seed_pvalue']:.2g} | 5/5 | better |" in text
+    bare = [RunRecord(seed=r.seed, reward=r.reward, F_post=r.F_post, episodes={"fitness": [-1.0]}) for r in runs]
+    plain = summarize(bare, ["original", "expr:x"])
+    assert "reported" not in plain["original"]
+    assert "Reported beside M" not in markdown(plain, "mock", "PPO", 5, 0.9)
 
 
 def _task(env, evolved, original, others=None):

@@ -163,6 +163,52 @@ def test_forward_distance_equals_env_x_positions():
     assert float(stepped["next", "episode_fitness"]) == pytest.approx(float(data.qpos[0]) - x0, abs=1e-9)
 
 
+def test_bipedal_walker_reports_the_hull_distance_of_each_episode():
+    # M is -1 in every episode that reaches no end; the hull's distance, read off the Box2D body, is reported
+    # beside it: per episode its last x minus its x after the reset, through partial resets of 2 envs
+    from revolverl.rl.episodes import evaluate
+    from revolverl.rl.networks import make_actor_critic
+
+    task = tasks.get("bipedal_walker")
+    assert list(task.reported) == ["hull_distance"] and "hull_x" not in task.features
+    from revolverl.envs import TaskEnv
+
+    env = TaskEnv(task, num_envs=2, seed=3)
+    env.start()
+    bodies = [e.unwrapped for e in env.sim.envs]
+    start = [b.hull.position[0] for b in bodies]
+    torch.manual_seed(0)
+    ends = 0
+    for _ in range(400):
+        t = env.advance(torch.rand(2, 4) * 2 - 1)
+        done = t.terminated | t.truncated
+        for e in torch.nonzero(done).squeeze(-1).tolist():
+            assert float(t.stats["episode_hull_distance"][e]) == pytest.approx(bodies[e].hull.position[0] - start[e])
+            assert float(t.stats["episode_fitness"][e]) == -1.0
+            ends += 1
+        if bool(done.any()):
+            env.start(done)
+            start = [b.hull.position[0] if d else s for b, s, d in zip(bodies, start, done.tolist(), strict=True)]
+    assert ends >= 2
+    model = make_actor_critic(task.obs_dim, make_env(task).action_spec, task.discrete_actions)
+    out = evaluate(task, "original", model, episodes=2, seed=0, num_envs=2)
+    assert len(out["hull_distance"]) == len(out["fitness"]) == 2 and all(v == -1.0 for v in out["fitness"])
+
+
+def test_a_reported_metric_its_simulator_cannot_compute_is_one_clear_error():
+    import copy
+
+    from revolverl.envs import TaskEnv
+    from revolverl.tasks.base import Metric
+
+    task = copy.copy(tasks.get("cartpole"))  # the native simulator computes no reported terms
+    task.__class__ = type("Reporting", (type(task),), {"reported": property(lambda self: {"lean": Metric()})})
+    env = TaskEnv(task, 2)
+    env.start()
+    with pytest.raises(ValueError, match=r"simulator of env 'cartpole' computes no term of its reported metric 'lean'"):
+        env.advance(torch.zeros(2, dtype=torch.int64))
+
+
 def test_standup_metric_is_mean_torso_height():
     task = tasks.get("humanoid_standup")
     env = make_env(task, "original", num_envs=1, seed=0)

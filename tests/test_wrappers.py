@@ -210,7 +210,8 @@ def test_taxi_dqn_plans_sb3_dqn_as_a_compare_stage():
 @pytest.mark.parametrize(
     "name, expr",
     [("taxi", "if_float(passenger_in_taxi, sub(taxi_row, prev_taxi_row), mul(destination, -0.5))"),
-     ("hopper", "add(x_velocity, mul(-1.0, ctrl_cost))"), ("cartpole", "if_float(action_left, pole_angle, 0.25)")],
+     ("hopper", "add(x_velocity, mul(-1.0, ctrl_cost))"), ("cartpole", "if_float(action_left, pole_angle, 0.25)"),
+     ("bipedal_walker", "if_float(leg_1_contact, vel_x, mul(hull_angle, -2.0))")],
 )  # fmt: skip
 def test_wrapper_values_equal_the_task_envs(name, expr):
     """The wrapper's lean step gives the reward, the env's own reward and M of the batched task env's
@@ -222,7 +223,8 @@ def test_wrapper_values_equal_the_task_envs(name, expr):
     from revolverl.envs.transforms import RewardSpec, rewards
 
     # the reference steps a gymnasium env too (GymSim), not the native or batched MuJoCo simulator
-    task = tasks.get(name, batched_physics=False) if name == "hopper" else tasks.get(name, native=False)
+    kw = {"hopper": {"batched_physics": False}, "bipedal_walker": {}}.get(name, {"native": False})
+    task = tasks.get(name, **kw)
     program = RewardProgram.from_string(expr, task.features)
     wrapped = EvolvedRewardWrapper(task.make_gym_env(), program, task)
     ref = TaskEnv(task, 1, seed=5, features=program.used_features)  # GymSim: sub-env 0 seeded with 5
@@ -230,7 +232,8 @@ def test_wrapper_values_equal_the_task_envs(name, expr):
     ref.reset()
     rng, ends = np.random.default_rng(0), 0
     for _ in range(300):
-        action = wrapped.action_space.sample() if name == "hopper" else int(rng.integers(wrapped.action_space.n))
+        continuous = name in ("hopper", "bipedal_walker")
+        action = wrapped.action_space.sample() if continuous else int(rng.integers(wrapped.action_space.n))
         _, r, term, trunc, info = wrapped.step(action)
         act = torch.as_tensor(action, dtype=ref.action_spec.dtype).reshape(ref.action_spec.shape)
         out = ref._step(TensorDict({"action": act}, batch_size=[1]))
@@ -241,6 +244,8 @@ def test_wrapper_values_equal_the_task_envs(name, expr):
         assert (term, trunc) == (bool(out.get("terminated")), bool(out.get("truncated")))
         if term or trunc:
             assert info["episode_fitness"] == float(out.get("episode_fitness"))
+            for k in task.reported:  # Bipedal Walker's hull distance
+                assert info[f"episode_{k}"] == float(out.get(f"episode_{k}"))
             ends += 1
             seed = int(rng.integers(1000))
             wrapped.reset(seed=seed)

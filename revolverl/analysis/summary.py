@@ -220,7 +220,36 @@ def summarize(
             "search_frames": ci_dict([float(run.search_frames or run.frames) for run in rs]),
             "vs_reference": vs,
         }
+    reported = _reported_names(runs)
+    for r, rs in by_reward.items() if reported else ():
+        ref = by_reward[reference] if r != reference else None
+        out[r]["reported"] = {name: _reported_summary(name, rs, ref, n_permutations, seed) for name in reported}
     return out
+
+
+#: the evaluation episodes' statistics every run has; any other key is a metric its task reports beside M
+_EPISODE_STATS = ("fitness", "original_return", "return", "penalty")
+
+
+def _reported_names(runs: Sequence[RunRecord]) -> list[str]:
+    return sorted({k for run in runs for k in run.episodes if k not in _EPISODE_STATS})
+
+
+def _reported_summary(
+    name: str, runs: Sequence[RunRecord], reference: Sequence[RunRecord] | None, n_permutations: int, seed: int
+) -> dict[str, Any]:
+    """A reported metric's per-seed means of the evaluation episodes, and their seed-level tests against the
+    reference's (None for the reference itself): the verdict rests on seeds, as F_post's does."""
+
+    def per_seed(rs: Sequence[RunRecord]) -> dict[int, float]:
+        return {x.seed: float(np.mean(x.episodes[name])) for x in rs if x.episodes.get(name)}
+
+    mine = per_seed(runs)
+    return {
+        "mean": ci_dict(list(mine.values())),
+        "per_seed": {"seed": sorted(mine), "value": [mine[k] for k in sorted(mine)]},
+        "vs_reference": None if reference is None else seed_tests(mine, per_seed(reference), n_permutations, seed),
+    }
 
 
 def fmt_ci(ci: dict[str, float], digits: int = 4, interval: bool = False) -> str:
@@ -264,6 +293,32 @@ def vs_reference_rows(summary: dict[str, dict[str, Any]]) -> list[str]:
     return lines
 
 
+def reported_rows(summary: dict[str, dict[str, Any]]) -> list[str]:
+    """The markdown section of the metrics the task reports beside M (none: no lines), seed-level as F_post's."""
+    reference = next(iter(summary.values()))
+    lines: list[str] = []
+    for name in reference.get("reported", {}):
+        lines += [
+            "",
+            f"Reported beside M: `{name}`, the mean over a seed's evaluation episodes, then over seeds (± the",
+            f"half-width of the 95% t-interval); against `{reference['label']}` by the exact permutation test over",
+            "the per-seed means, as for F_post.",
+            "",
+            f"| reward | {name} | Δ (seed means) | p (seeds, exact) | seeds won "
+            f"| verdict (seed-level, α = {ALPHA:g}) |",
+            "| --- | --- | --- | --- | --- | --- |",
+        ]
+        for s in summary.values():
+            rep = s["reported"][name]
+            vs = rep["vs_reference"]
+            tail = "| | | | |" if vs is None else (
+                f"| {vs['seed_difference']:+.4g} | {_p(vs['seed_pvalue'])} | {vs['seeds_won']}/{vs['seeds_paired']} "
+                f"| {vs['verdict']} |"
+            )  # fmt: skip
+            lines.append(f"| `{s['label']}` | {fmt_ci(rep['mean'])} {tail}")
+    return lines
+
+
 def markdown(summary: dict[str, dict[str, Any]], env: str, algo: str, seeds: int, threshold: float) -> str:
     """The tables of ``comparison.md``."""
     reference = next(iter(summary))
@@ -297,6 +352,7 @@ def markdown(summary: dict[str, dict[str, Any]], env: str, algo: str, seeds: int
             "",
             *vs_reference_rows(summary),
         ]
+    lines += reported_rows(summary)
     failed = {s["label"]: s["failed"] for s in summary.values() if s["failed"]}
     if failed:
         lines += ["", f"Failed trainings (see comparison.json): {failed}"]

@@ -9,7 +9,8 @@ s') and each episode's running statistics: ``episode_fitness`` (the end-goal met
 ``episode_original_return`` (final at ``done``). Where the task's reward has penalty terms
 (``task.has_penalty``) it also writes ``reward_penalty`` (what ``no_penalty`` adds back) and
 ``episode_penalty``; elsewhere they would be zeros on every step, and each entry costs on every
-step (TorchRL copies and merges it).
+step (TorchRL copies and merges it). Each metric the task reports beside M (``task.reported``)
+gets its ``episode_<name>``.
 """
 
 from __future__ import annotations
@@ -130,6 +131,8 @@ class TaskEnv(EnvBase):
         zero = torch.zeros(num_envs, dtype=torch.float64, device=self.device)
         self._has_penalty = task.has_penalty
         stats = {k: zero.clone() for k in (STATS if self._has_penalty else STATS[:2])}
+        self._reported = {f"episode_{name}": (name, m) for name, m in task.reported.items()}
+        stats |= {k: zero.clone() for k in self._reported}
         self._ep = _Episodes(torch.zeros(num_envs, dtype=torch.int64, device=self.device), stats)
         self._make_specs()
         self._metric = task.metric
@@ -240,6 +243,11 @@ class TaskEnv(EnvBase):
         st["episode_original_return"] = st["episode_original_return"] + reward
         if self._has_penalty:
             st["episode_penalty"] = st["episode_penalty"] + step.penalty
+        for key, (name, metric) in self._reported.items():
+            if step.reported is None or name not in step.reported:
+                raise ValueError(f"the {type(self.sim).__name__} simulator of env {self.task.name!r} computes no "
+                                 f"term of its reported metric {name!r}; simulators that do: GymSim")  # fmt: skip
+            st[key] = metric.update(st[key], step.reported[name], elapsed)
         feats = self._features(prev, action)
         return Transition(reward, step.terminated, truncated, step.penalty, feats, {**st})
 

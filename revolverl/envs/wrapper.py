@@ -28,7 +28,8 @@ class EvolvedRewardWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Replace a task env's reward by a reward program.
 
     Every step's ``info`` gets ``original_reward`` (the env's own reward); the step that ends
-    an episode also gets ``episode_fitness`` (the task's end-goal metric M of that episode).
+    an episode also gets ``episode_fitness`` (the task's end-goal metric M of that episode), and
+    ``episode_<name>`` for each metric the task reports beside M (``task.reported``).
     The constructor's arguments are recorded (``env.spec`` re-creates the wrapper).
 
     Args:
@@ -60,10 +61,12 @@ class EvolvedRewardWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self._dtype, self._shape = (np.int64, (1,)) if discrete else (np.float32, (1, -1))
         self._elapsed = np.zeros(1, dtype=np.int64)
         self._fitness = np.zeros(1)
+        self._reported = {name: np.zeros(1) for name in self.task.reported}
 
     def reset(self, **kwargs: Any):
         self._sim.reset_envs(None, **kwargs)
         self._elapsed, self._fitness = np.zeros(1, dtype=np.int64), np.zeros(1)
+        self._reported = {name: np.zeros(1) for name in self.task.reported}
         obs, _, _, _, info = self._sim.last[0]
         return obs, info
 
@@ -73,10 +76,14 @@ class EvolvedRewardWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         b = self._sim.step_batch(act, self._elapsed)
         obs, reward, terminated, truncated, info = self._sim.last[0]
         self._fitness = self._metric.update(self._fitness, self.task.metric_term(b), self._elapsed)
+        if self._reported:
+            terms, reported = self.task.reported_terms(b), self.task.reported
+            self._reported = {k: reported[k].update(v, terms[k], self._elapsed) for k, v in self._reported.items()}
         info_features = self.task.info_values(b) if self._plan.needs_info else {}
         features = self._plan(b.obs.T, b.obs_prev.T, act, info_features, cast=False)  # cast as the VM loads
         info = dict(info)
         info["original_reward"] = float(reward)
         if terminated or truncated:
             info["episode_fitness"] = float(self._fitness[0])
+            info.update({f"episode_{k}": float(v[0]) for k, v in self._reported.items()})
         return obs, float(self.program.on_numpy(features)[0]), terminated, truncated, info

@@ -37,9 +37,10 @@ def evaluate(
     Returns:
         ``fitness`` (M), ``original_return``, ``return`` (under ``reward``, or ``step_reward``)
         and ``penalty`` (the penalty costs of the original reward, e.g. MuJoCo's control
-        cost) of each episode.
+        cost) of each episode, and each metric the task reports beside M (``task.reported``) by its name.
     """
-    out: dict[str, list[float]] = {name: [] for name in (*EPISODE_KEYS, "penalty")}
+    keys = {**EPISODE_KEYS, "penalty": "episode_penalty", **{n: f"episode_{n}" for n in task.reported}}
+    out: dict[str, list[float]] = {name: [] for name in keys}
     if episodes == 0:
         return out
     num_envs = min(num_envs, episodes)
@@ -62,7 +63,7 @@ def evaluate(
                 learned += step_reward(td).reshape(num_envs).to(torch.float64)
                 nxt.set("episode_return", learned.clone().unsqueeze(-1))
                 learned[nxt.get("done").squeeze(-1)] = 0.0
-            for name, key in (*EPISODE_KEYS.items(), ("penalty", "episode_penalty")):
+            for name, key in keys.items():
                 value = nxt.get(key, None)  # no episode_penalty where the reward has no penalty terms: 0
                 out[name] += [0.0] * int(done.sum()) if value is None else value.squeeze(-1)[done].tolist()
             counts += nxt.get("done").squeeze(-1).long()

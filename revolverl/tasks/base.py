@@ -194,6 +194,20 @@ class Task:
         """The :attr:`info_features` for a batch."""
         return {}
 
+    @property
+    def reported(self) -> dict[str, Metric]:
+        """Metrics reported beside M, by name (none by default), e.g. a distance where M is pass or fail.
+
+        Each is tracked per episode as ``episode_<name>``, kept for every evaluation episode, and tabled
+        and tested at seed level beside F_post, never used as the fitness. Their per-step terms come from
+        :meth:`reported_terms`, aggregated as their :class:`Metric` says.
+        """
+        return {}
+
+    def reported_terms(self, b: StepBatch) -> dict[str, np.ndarray]:
+        """Per-step terms of the :attr:`reported` metrics, ``[E]`` each."""
+        return {}
+
     def metric_term(self, b: StepBatch) -> np.ndarray:
         """Per-step term of M, ``[E]``."""
         raise NotImplementedError

@@ -18,12 +18,34 @@ _OBS = [
 FALL_REWARD = -100.0
 
 
+#: The hull's x position, read off the Box2D body after each reset and step (the observations hold no x).
+HULL_X = "hull_x"
+
+
 @dataclass
 class BipedalWalkerTask(Task):
     """M is +1 when the walker reaches the end of the terrain, -1 otherwise (fall or time limit).
 
-    Reaching the end is the one way the env terminates without the -100 fall reward.
+    Reaching the end is the one way the env terminates without the -100 fall reward. It is the paper's
+    end goal, and at budgets that reach no end every episode scores -1, so M cannot tell rewards apart.
+    The task therefore also reports ``hull_distance``: how far the hull travelled along x in the
+    episode (its last x minus its x after the reset, in the env's units; the end of the terrain is
+    about 84 from the start). The reward features stay the observations: the hull's x is no feature.
     """
+
+    @property
+    def info_keys(self) -> list[str]:
+        return [HULL_X]
+
+    def read_extra(self, env) -> dict[str, float]:
+        return {HULL_X: float(env.unwrapped.hull.position[0])}
+
+    @property
+    def reported(self) -> dict[str, Metric]:
+        return {"hull_distance": Metric("sum", 1.0, "distance the hull travels along x in the episode")}
+
+    def reported_terms(self, b: StepBatch) -> dict[str, np.ndarray]:
+        return {"hull_distance": b.info[HULL_X] - b.info_prev[HULL_X]}
 
     @property
     def obs_names(self) -> list[str]:

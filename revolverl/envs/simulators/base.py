@@ -27,6 +27,8 @@ class SimStep(NamedTuple):
         metric_term: per-step term of the end-goal metric M (float64).
         penalty: penalty costs inside the reward, what ``no_penalty`` adds back (float32).
         info: the task's info features after the step.
+        reported: per-step terms of the task's :attr:`~revolverl.tasks.base.Task.reported` metrics
+            (float64), None from a simulator that computes none.
     """
 
     reward: torch.Tensor
@@ -35,6 +37,7 @@ class SimStep(NamedTuple):
     metric_term: torch.Tensor
     penalty: torch.Tensor
     info: dict[str, torch.Tensor]
+    reported: dict[str, torch.Tensor] | None = None
 
 
 class Simulator:

@@ -120,6 +120,7 @@ class GymSim(Simulator):
             torch.as_tensor(task.metric_term(b), dtype=torch.float64, device=dev),
             torch.as_tensor(task.penalty(b), dtype=torch.float32, device=dev),
             self._tensors(task.info_values(b)),
+            {k: torch.as_tensor(v, dtype=torch.float64, device=dev) for k, v in task.reported_terms(b).items()},
         )
 
     def _tensors(self, values: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
