@@ -27,6 +27,11 @@ is printed.
 ``--processes 2`` also times the K learners as 2 populations of K/2 in 2 processes side by side,
 as an evolve's 2 workers run ``evaluator.batch=K`` population jobs: one's update overlaps the
 other's physics.
+
+``--rounds N`` repeats the timed spans N times, SB3's first and then ours in each round, and ends with
+each round's ratios, their median and minimum over the valid rounds: within a round the spans are
+adjacent, so its ratio is read at nearly one machine speed, where one set's spans lie minutes apart
+and the VM's drift between them goes into the ratio.
 """
 
 from __future__ import annotations
@@ -39,7 +44,8 @@ from collections import defaultdict
 
 import numpy as np
 import torch
-from _sb3 import sb3_ppo  # bench/ is the script's folder
+from _drift import judge, raw_physics_rate  # bench/ is the script's folder
+from _sb3 import sb3_ppo
 
 
 def make_task(args: argparse.Namespace):
@@ -124,9 +130,6 @@ def processes_fps(args: argparse.Namespace) -> float:
     return sum(f for f, _, _ in spans) / (max(e for _, _, e in spans) - min(s for _, s, _ in spans))
 
 
-DRIFT = 0.15  # a span whose probe before and after it differ by more than this is judged invalid
-
-
 def _probe(args: argparse.Namespace) -> float:
     if _BARRIER is not None:
         _BARRIER.wait()  # the probes of side-by-side processes run together, as the span's processes do
@@ -148,45 +151,6 @@ def raw_rates(args: argparse.Namespace, processes: int) -> list[float]:
         processes, mp_context=ctx, initializer=_set_barrier, initargs=(ctx.Barrier(processes),)
     ) as pool:
         return list(pool.map(_probe, [args] * processes))
-
-
-def judge(span: str, before: list[float], after: list[float]) -> bool:
-    """Print the drift probe around one span (each process's rate, the spread, the move) and whether it holds."""
-    moved = np.mean(after) / np.mean(before) - 1.0
-    every = [*before, *after]
-    spread = (max(every) - min(every)) / np.mean(every)
-    ok = abs(moved) <= DRIFT
-    print(f"drift probe around the {span} ({len(before)} process{'es' if len(before) > 1 else ''}): before "
-          f"{', '.join(f'{r:.0f}' for r in before)}, after {', '.join(f'{r:.0f}' for r in after)} steps/s; "
-          f"moved {moved:+.1%}, spread {spread:.1%} (bound: moved within +-{DRIFT:.0%}): "
-          f"{'valid' if ok else 'INVALID, rerun'}")  # fmt: skip
-    return ok
-
-
-def raw_physics_rate(task, seconds: float = 3.0) -> float:
-    """Env steps per second of bare ``mj_step(nstep=frame_skip)`` on one core, from states a policy sees.
-
-    Four envs of the task take uniform random actions; one that falls is reset (outside the timing).
-    """
-    import mujoco
-
-    envs = [task.make_gym_env() for _ in range(4)]
-    sims = [env.unwrapped for env in envs]
-    for i, env in enumerate(envs):
-        env.reset(seed=i)
-    rng, spent, steps = np.random.default_rng(0), 0.0, 0
-    while spent < seconds:
-        for env, sim in zip(envs, sims, strict=True):
-            sim.data.ctrl[:] = rng.uniform(sim.model.actuator_ctrlrange[:, 0], sim.model.actuator_ctrlrange[:, 1])
-            t0 = time.perf_counter()
-            mujoco.mj_step(sim.model, sim.data, nstep=sim.frame_skip)
-            spent += time.perf_counter() - t0
-            steps += 1
-            if not getattr(sim, "is_healthy", True) or steps % 4000 == 0:
-                env.reset()
-    for env in envs:
-        env.close()
-    return steps / spent
 
 
 class PhaseTimer:
@@ -299,6 +263,12 @@ def main() -> None:
     )
     ap.add_argument("--profile", action="store_true", help="time the population's phases (a second run)")
     ap.add_argument(
+        "--rounds",
+        type=int,
+        default=1,
+        help="repeat the timed spans (SB3's first, then ours) this many times and print each round's ratio",
+    )
+    ap.add_argument(
         "--warmup",
         type=int,
         default=None,
@@ -312,54 +282,28 @@ def main() -> None:
         args.warmup = args.frames_per_batch if compiled else 0
     if args.warmup < 0:
         ap.error(f"--warmup={args.warmup}: frames per learner, 0 (none) or more")
+    if args.rounds < 1:
+        ap.error(f"--rounds={args.rounds}: at least 1")
     if args.sb3 and args.sequential_runs < 1:
         ap.error("--sb3 times SB3 over --sequential-runs runs: give at least 1")
     torch.set_num_threads(args.threads)
     print(f"{args.task}: K={args.k}, {args.frames} frames per learner, {args.num_envs} envs per learner, "
           f"batches of {args.frames_per_batch}, minibatches of {args.minibatch_size}, "
           f"--compile {args.compile}: the population {'compiles' if compiled else 'is eager'}")  # fmt: skip
-    from revolverl.envs.simulators import MujocoSim, simulator_of
     from revolverl.tasks.mujoco import MujocoTask
 
-    task = make_task(args)
-    mujoco = isinstance(task, MujocoTask)
-    # the raw rate before and after each span (the peer's too), probed by as many processes as the span runs:
-    # this VM's speed drifts by 20-60% within minutes, so a span's share is taken against the probes around it,
-    # and a span whose probes moved more than DRIFT is judged invalid
-    valid = True
-    if args.sb3:
-        around_peer = raw_rates(args, 1) if mujoco else []
-        peer = sb3_fps(args, args.sequential_runs)
-        print(f"SB3 PPO, sequential:             {peer:9.0f} frames/s")
-        if mujoco:
-            around_peer += raw_rates(args, 1)
-            valid &= judge("SB3 run", around_peer[:1], around_peer[1:])
-    if args.sequential_runs > 0:
-        seq = sequential_fps(args, args.sequential_runs)
-        print(f"RevolveRL ppo.train, sequential: {seq:9.0f} frames/s  ({args.sequential_runs} runs)")
-    probes = raw_rates(args, 1) if mujoco else []
-    pop = population_fps(args)
-    print(f"RevolveRL population (K={args.k}):   {pop:9.0f} frames/s")
-    if mujoco:
-        after = after_pop = raw_rates(args, 1)
-        valid &= judge("population", probes, after)
-        cores = os.cpu_count() or 1
-        kind = "batched" if simulator_of(task) is MujocoSim else "gymnasium"
-        print(f"population at {pop / (np.mean([*probes, *after]) * cores):.1%} of the raw mj_step rate "
-              f"(one process's probe x {cores} cores; {kind} physics)")  # fmt: skip
-    if args.processes > 1:
-        before = raw_rates(args, args.processes) if mujoco else []
-        side = processes_fps(args)
-        print(f"RevolveRL {args.processes} populations (K={args.k // args.processes} each), side by side: "
-              f"{side:9.0f} frames/s")  # fmt: skip
-        if mujoco:
-            after = raw_rates(args, args.processes)
-            valid &= judge(f"{args.processes} populations side by side", before, after)
-            machine = (sum(before) + sum(after)) / 2  # the processes' probes together: the machine's raw rate
-            print(f"{args.processes} populations side by side at {side / machine:.1%} of the raw mj_step rate "
-                  f"({args.processes} probes side by side)")  # fmt: skip
-    if mujoco and not valid:
-        print("INVALID RUN: the machine's speed moved during a span beyond the bound; rerun it")
+    mujoco = isinstance(make_task(args), MujocoTask)
+    rounds = [one_round(args, mujoco, sequential=r == 0, label=f" {r + 1}" if args.rounds > 1 else "")
+              for r in range(args.rounds)]  # fmt: skip
+    if args.rounds > 1 and args.sb3:
+        # adjacent spans, minutes apart at most: each round's ratio is read at (nearly) one machine speed
+        print(f"over {args.rounds} rounds (each: SB3, then ours), the ratio of each round:")
+        for key, name in (("pop", "population / SB3"), ("side", f"{args.processes} side by side / SB3")):
+            if key in rounds[0]:
+                got = [r[key] / r["peer"] for r in rounds]
+                ok = [g for g, r in zip(got, rounds, strict=True) if r["valid"]]
+                print(f"  {name}: {', '.join(f'{g:.2f}x' for g in got)}; valid rounds {len(ok)} of {len(got)}"
+                      + (f", median {np.median(ok):.2f}x, min {min(ok):.2f}x" if ok else ""))  # fmt: skip
     if args.profile:
         timer = PhaseTimer()
         t0 = time.perf_counter()
@@ -370,6 +314,53 @@ def main() -> None:
         wall = time.perf_counter() - t0
         print(f"population phases (second run, {wall:.1f} s with the timers):")
         timer.report(wall, args.k * args.frames)
+
+
+def one_round(args: argparse.Namespace, mujoco: bool, sequential: bool, label: str = "") -> dict:
+    """One set of timed spans (SB3, the sequential runs where ``sequential``, the population, the populations
+    side by side), each probed where the task is MuJoCo; prints them and returns their rates and validity."""
+    from revolverl.envs.simulators import MujocoSim, simulator_of
+
+    task = make_task(args)
+    if label:
+        print(f"--- round{label}")
+    # the raw rate before and after each span (the peer's too), probed by as many processes as the span runs:
+    # this VM's speed drifts by 20-60% within minutes, so a span's share is taken against the probes around it,
+    # and a span whose probes moved more than DRIFT is judged invalid
+    out: dict = {"valid": True}
+    if args.sb3:
+        around_peer = raw_rates(args, 1) if mujoco else []
+        peer = out["peer"] = sb3_fps(args, args.sequential_runs)
+        print(f"SB3 PPO, sequential:             {peer:9.0f} frames/s")
+        if mujoco:
+            around_peer += raw_rates(args, 1)
+            out["valid"] &= judge("SB3 run", around_peer[:1], around_peer[1:])
+    if sequential and args.sequential_runs > 0:
+        seq = sequential_fps(args, args.sequential_runs)
+        print(f"RevolveRL ppo.train, sequential: {seq:9.0f} frames/s  ({args.sequential_runs} runs)")
+    probes = raw_rates(args, 1) if mujoco else []
+    pop = out["pop"] = population_fps(args)
+    print(f"RevolveRL population (K={args.k}):   {pop:9.0f} frames/s")
+    if mujoco:
+        after = after_pop = raw_rates(args, 1)
+        out["valid"] &= judge("population", probes, after)
+        cores = os.cpu_count() or 1
+        kind = "batched" if simulator_of(task) is MujocoSim else "gymnasium"
+        print(f"population at {pop / (np.mean([*probes, *after]) * cores):.1%} of the raw mj_step rate "
+              f"(one process's probe x {cores} cores; {kind} physics)")  # fmt: skip
+    if args.processes > 1:
+        before = raw_rates(args, args.processes) if mujoco else []
+        side = out["side"] = processes_fps(args)
+        print(f"RevolveRL {args.processes} populations (K={args.k // args.processes} each), side by side: "
+              f"{side:9.0f} frames/s")  # fmt: skip
+        if mujoco:
+            after = raw_rates(args, args.processes)
+            out["valid"] &= judge(f"{args.processes} populations side by side", before, after)
+            machine = (sum(before) + sum(after)) / 2  # the processes' probes together: the machine's raw rate
+            print(f"{args.processes} populations side by side at {side / machine:.1%} of the raw mj_step rate "
+                  f"({args.processes} probes side by side)")  # fmt: skip
+    if mujoco and not out["valid"]:
+        print("INVALID RUN: the machine's speed moved during a span beyond the bound; rerun it")
     if args.sb3:
         print(f"ratio (population / SB3): {pop / peer:.2f}x")
         if args.processes > 1:
@@ -378,8 +369,9 @@ def main() -> None:
             speed = np.mean(around_peer) / np.mean([*probes, *after_pop])
             print(f"ratio at the SB3 run's machine speed (one-process probes; the VM's drift between the spans "
                   f"divided out, x{speed:.2f}): population / SB3 {pop / peer * speed:.2f}x")  # fmt: skip
-    if args.sequential_runs > 0:
+    if sequential and args.sequential_runs > 0:
         print(f"ratio (population / sequential): {pop / seq:.2f}x")
+    return out
 
 
 if __name__ == "__main__":
