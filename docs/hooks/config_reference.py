@@ -422,8 +422,10 @@ def render_tasks() -> str:
             f"M: {markdown_text(task.metric.description)} (aggregated by `{task.metric.mode}`, scale "
             f"{_value(task.metric.scale)}, range {bounds}).",
             "",
-            *[f"Reported beside M: `{n}`, {markdown_text(m.description)} (aggregated by `{m.mode}`).\n"
-              for n, m in task.reported.items()],  # fmt: skip
+            *[
+                f"Reported beside M: `{n}`, {markdown_text(m.description)} (aggregated by `{m.mode}`).\n"
+                for n, m in task.reported.items()
+            ],
             f"Features ({len(task.features)}): {feats}.",
             "",
         ]
