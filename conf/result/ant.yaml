@@ -1,19 +1,26 @@
 # @package result
-# ant (paper: Fig. 2, Table II); 1h43 measured, over the hour: the comparison alone is 63 min. python recipes/reproduce.py result=ant
+# ant (paper: Fig. 2, Table II; and Fig. 6 (control-cost violins)). python recipes/reproduce.py result=ant
+# Re-run of 2026-12-24 (issue 35): validated selection (select's defaults: the hall of fame's top 4 and the
+#   original retrained on 3 validation seeds, 1000 s + 250 + i) and the default learner (PPOConfig(): Normal,
+#   constant lr, no observation normalisation, staggered starts), comparison on fresh seeds 1500-1504
+#   (seed=1; 500-504 shaped the validation protocol). algo.compile=false, so the runs regenerate eager
+#   anywhere (auto resolves eager at 30k/50k frames on CPU anyway).
 # Budget (ours): 3 GP seeds x 16 programs x 4 generations, population jobs (evaluator.batch=16) and
-#   successive halving, 1 seed x 30k PPO frames; comparison 5 seeds x 50k frames x 100 evaluation episodes,
-#   7 rewards (original, no_penalty, best evolved, LISR, EORP, ReLara, ROSA). Measured 2026-12-21 on the
-#   2-core machine: the evolves 40 min, the comparison 63 min (LISR and EORP 3-4 min a training).
+#   successive halving, 1 seed x 30k PPO frames, then validation (4 programs + the original x 3 seeds x 30k);
+#   comparison 5 seeds x 50k frames x 100 evaluation episodes, 7 rewards (original, no_penalty, the chosen
+#   program, LISR, EORP, ReLara, ROSA). Measured 2026-12-24 on the 2-core machine: 54 min (the three evolves
+#   with their validation 24 min, the comparison 30 min; tests beside it for about 12 of them). The run before
+#   (old learner, no validation): 1h43.
 # Budget (paper): 50 programs x 100 generations x 10 seeds x 1M frames; comparison 50 seeds x 1M frames.
 name: ant
 env: ant
-budget: "evolve 3 GP seeds x 16 programs x 4 generations (population jobs, halving) x 1 seed x 30k frames; comparison 5 seeds x 50k frames x 100 episodes"
+budget: "evolve 3 GP seeds x 16 programs x 4 generations (population jobs, halving) x 1 seed x 30k frames, validation 4 programs + original x 3 seeds x 30k; comparison seeds 1500-1504 x 50k frames x 100 episodes"
 paper_budget: "evolve 50 programs x 100 generations x 10 seeds x 1M frames; comparison 50 seeds x 1M frames"
 bounds: null
 gp_seeds: [0, 1, 2]
-evolve: [experiment=quick, select.top_k=0, gp.pop=16, gp.generations=4, evaluator.batch=16, gp.fidelity.kind=halving,
-         algo.frames=30000, algo.compile=false, +learner=pre_parity]
+evolve: [experiment=quick, gp.pop=16, gp.generations=4, evaluator.batch=16, gp.fidelity.kind=halving,
+         algo.frames=30000, algo.compile=false]
 evolved: best
 compare:
-  overrides: [seeds=5, eval_episodes=100, algo.frames=50000, algo.compile=false, +learner=pre_parity]
+  overrides: [seed=1, seeds=5, eval_episodes=100, algo.frames=50000, algo.compile=false]
   rewards: [original, no_penalty, lisr, eorp, relara, rosa]
