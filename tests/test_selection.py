@@ -153,19 +153,25 @@ def test_validation_killed_by_sigkill_and_resumed_retrains_nothing(tmp_path):
 def test_committed_results_pin_the_search_choice_or_validate():
     # a result either keeps the choice before validation (select.top_k=0, with the learner before issue 34
     # pinned: the results not re-run, so their committed runs still regenerate) or validates every evolve
-    # (the re-run protocol of issue 35, on the default learner)
+    # (the re-run protocol of issue 35, on the default learner). A search-only ablation (generations to a
+    # level, no comparison) chooses nothing, so it validates nothing on either learner
     from _recipes import ROOT as REPO
     from _recipes import result_plan
 
-    kinds = {}
+    kinds, search_only = {}, []
     for name in sorted(p.stem for p in (REPO / "conf" / "result").glob("*.yaml")):
-        p, _ = result_plan(name)
+        p, cfg = result_plan(name)
         configs = [*p.evolves.values(), *(c for seeds in p.ablation.values() for c in seeds.values())]
         if not configs:
             continue
         validated = {c["select"]["top_k"] > 0 for c in configs}
         assert len(validated) == 1, name
         pinned = {c["algo"]["stagger_starts"] is False for c in configs}  # +learner=pre_parity
-        assert pinned == {not validated.pop()}, name
         kinds[name] = configs[0]["select"]["top_k"]
-    assert kinds["hopper"] == kinds["swimmer"] == 4 and kinds["ant"] == kinds["taxi"] == 0
+        if validated == {False} and pinned == {False}:
+            assert not p.evolves and not p.compare and cfg.result.ablation.get("level") is not None, name
+            search_only.append(name)
+            continue
+        assert pinned == {not validated.pop()}, name
+    assert kinds["hopper"] == kinds["swimmer"] == kinds["ant"] == 4 and kinds["taxi"] == 0
+    assert search_only == ["ablation_ant"]
