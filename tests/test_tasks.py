@@ -166,13 +166,12 @@ def test_forward_distance_equals_env_x_positions():
 def test_bipedal_walker_reports_the_hull_distance_of_each_episode():
     # M is -1 in every episode that reaches no end; the hull's distance, read off the Box2D body, is reported
     # beside it: per episode its last x minus its x after the reset, through partial resets of 2 envs
+    from revolverl.envs import TaskEnv
     from revolverl.rl.episodes import evaluate
     from revolverl.rl.networks import make_actor_critic
 
     task = tasks.get("bipedal_walker")
     assert list(task.reported) == ["hull_distance"] and "hull_x" not in task.features
-    from revolverl.envs import TaskEnv
-
     env = TaskEnv(task, num_envs=2, seed=3)
     env.start()
     bodies = [e.unwrapped for e in env.sim.envs]
