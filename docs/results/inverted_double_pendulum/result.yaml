@@ -1,7 +1,8 @@
 name: inverted_double_pendulum
 env: inverted_double_pendulum
 budget: evolve 3 GP seeds x 16 programs x 4 generations (population jobs, halving)
-  x 1 seed x 30k frames; comparison 5 seeds x 50k frames x 100 episodes
+  x 1 seed x 30k frames, validation 4 programs + original x 3 seeds x 30k; comparison
+  seeds 1500-1504 x 50k frames x 100 episodes
 paper_budget: evolve 50 programs x 100 generations x 10 seeds x 1M frames; comparison
   50 seeds x 1M frames
 bounds:
@@ -18,16 +19,19 @@ evolve:
 - evaluator.batch=16
 - gp.fidelity.kind=halving
 - algo.frames=30000
+- algo.compile=false
 evolved: best
 compare:
   overrides:
+  - seed=1
   - seeds=5
   - eval_episodes=100
   - algo.frames=50000
+  - algo.compile=false
   rewards:
   - original
   - lisr
   - eorp
   - relara
   - rosa
-command: python recipes/reproduce.py result=inverted_double_pendulum
+command: python recipes/reproduce.py result=inverted_double_pendulum progress=false

@@ -2,6 +2,9 @@ env:
   name: inverted_double_pendulum
   options: {}
   quick_frames: 100000
+  rates:
+    population: 7900.0
+    single: 3500.0
   task: null
 algo:
   name: ppo
@@ -9,10 +12,11 @@ algo:
   frames_per_batch: 2048
   num_envs: 16
   num_workers: 1
+  stagger_starts: true
   epochs: 10
   minibatch_size: 64
   lr: 0.0003
-  anneal_lr: true
+  anneal_lr: false
   gamma: 0.99
   lmbda: 0.95
   clip_epsilon: 0.2
@@ -20,11 +24,14 @@ algo:
   critic_coeff: 0.5
   max_grad_norm: 0.5
   normalize_advantage: true
-  normalize_obs: true
+  normalize_obs: false
+  normalize_reward: false
+  reward_clip: 10.0
   hidden:
   - 64
   - 64
   activation: tanh
+  dist: normal
   eval_episodes: 10
   threads: 1
   device: cpu
@@ -35,7 +42,7 @@ evaluator:
   address: null
   retries: 2
   timeout: null
-  batch: 1
+  batch: auto
 logger:
   mode: disabled
   project: revolverl
@@ -102,13 +109,13 @@ baselines:
     entropy_coeff: 0.01
 rewards:
 - original
-- expr:div(healthy_reward, add(healthy_reward, distance_penalty))
+- expr:if_float(lt(healthy_reward, cos_hinge2), 0.1556, cos_hinge2)
 - lisr
 - eorp
 - relara
 - rosa
 seeds: 5
-seed: 0
+seed: 1
 eval_episodes: 100
 threshold: 0.9
 permutations: 100000

@@ -2,6 +2,9 @@ env:
   name: inverted_double_pendulum
   options: {}
   quick_frames: 100000
+  rates:
+    population: 7900.0
+    single: 3500.0
   task: null
 algo:
   name: ppo
@@ -9,10 +12,11 @@ algo:
   frames_per_batch: 2048
   num_envs: 16
   num_workers: 1
+  stagger_starts: true
   epochs: 10
   minibatch_size: 64
   lr: 0.0003
-  anneal_lr: true
+  anneal_lr: false
   gamma: 0.99
   lmbda: 0.95
   clip_epsilon: 0.2
@@ -20,11 +24,14 @@ algo:
   critic_coeff: 0.5
   max_grad_norm: 0.5
   normalize_advantage: true
-  normalize_obs: true
+  normalize_obs: false
+  normalize_reward: false
+  reward_clip: 10.0
   hidden:
   - 64
   - 64
   activation: tanh
+  dist: normal
   eval_episodes: 10
   threads: 1
   device: cpu
@@ -50,6 +57,7 @@ gp:
     kind: halving
     eta: 4
     rungs: 2
+  seed_programs: []
 fitness:
   mode: total
   seeds: 1
@@ -66,6 +74,11 @@ logger:
   project: revolverl
   group: null
   tags: []
+select:
+  top_k: 4
+  seeds: 3
+  frames: null
+  metric: post
 seed: 1
 resume: null
 compare_original: true
