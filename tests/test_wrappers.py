@@ -229,9 +229,10 @@ def test_wrapper_values_equal_the_task_envs(name, expr):
     wrapped = EvolvedRewardWrapper(task.make_gym_env(), program, task)
     ref = TaskEnv(task, 1, seed=5, features=program.used_features)  # GymSim: sub-env 0 seeded with 5
     wrapped.reset(seed=5)
+    wrapped.action_space.seed(0)  # the same actions on every run: each task's episodes end within the steps
     ref.reset()
     rng, ends = np.random.default_rng(0), 0
-    for _ in range(300):
+    for _ in range(600 if name == "bipedal_walker" else 300):
         continuous = name in ("hopper", "bipedal_walker")
         action = wrapped.action_space.sample() if continuous else int(rng.integers(wrapped.action_space.n))
         _, r, term, trunc, info = wrapped.step(action)
