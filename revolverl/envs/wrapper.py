@@ -61,12 +61,13 @@ class EvolvedRewardWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self._dtype, self._shape = (np.int64, (1,)) if discrete else (np.float32, (1, -1))
         self._elapsed = np.zeros(1, dtype=np.int64)
         self._fitness = np.zeros(1)
-        self._reported = {name: np.zeros(1) for name in self.task.reported}
+        self._reporting = self.task.reported  # the task's metrics beside M, read once (a property builds them)
+        self._reported = {name: np.zeros(1) for name in self._reporting}
 
     def reset(self, **kwargs: Any):
         self._sim.reset_envs(None, **kwargs)
         self._elapsed, self._fitness = np.zeros(1, dtype=np.int64), np.zeros(1)
-        self._reported = {name: np.zeros(1) for name in self.task.reported}
+        self._reported = {name: np.zeros(1) for name in self._reporting}
         obs, _, _, _, info = self._sim.last[0]
         return obs, info
 
@@ -77,8 +78,8 @@ class EvolvedRewardWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         obs, reward, terminated, truncated, info = self._sim.last[0]
         self._fitness = self._metric.update(self._fitness, self.task.metric_term(b), self._elapsed)
         if self._reported:
-            terms, reported = self.task.reported_terms(b), self.task.reported
-            self._reported = {k: reported[k].update(v, terms[k], self._elapsed) for k, v in self._reported.items()}
+            terms, metrics = self.task.reported_terms(b), self._reporting
+            self._reported = {k: metrics[k].update(v, terms[k], self._elapsed) for k, v in self._reported.items()}
         info_features = self.task.info_values(b) if self._plan.needs_info else {}
         features = self._plan(b.obs.T, b.obs_prev.T, act, info_features, cast=False)  # cast as the VM loads
         info = dict(info)
