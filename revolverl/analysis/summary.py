@@ -50,6 +50,7 @@ from revolverl.analysis.stats import (
 )
 from revolverl.analysis.tac import tac
 from revolverl.rl.curves import THRESHOLD
+from revolverl.rl.record import EVALUATION_KEYS
 
 if TYPE_CHECKING:  # analysis reads records; it imports nothing that trains
     from revolverl.evaluation.records import RunRecord
@@ -227,12 +228,8 @@ def summarize(
     return out
 
 
-#: the evaluation episodes' statistics every run has; any other key is a metric its task reports beside M
-_EPISODE_STATS = ("fitness", "original_return", "return", "penalty")
-
-
 def _reported_names(runs: Sequence[RunRecord]) -> list[str]:
-    return sorted({k for run in runs for k in run.episodes if k not in _EPISODE_STATS})
+    return sorted({k for run in runs for k in run.episodes if k not in EVALUATION_KEYS})
 
 
 def _reported_summary(

@@ -11,7 +11,7 @@ from torchrl.envs import ExplorationType, set_exploration_type
 from revolverl.envs.make import make_env
 from revolverl.envs.transforms import RewardSpec
 from revolverl.rl.networks import ActorCritic
-from revolverl.rl.record import EPISODE_KEYS
+from revolverl.rl.record import EVALUATION_KEYS
 from revolverl.tasks.base import Task
 
 
@@ -39,7 +39,7 @@ def evaluate(
         and ``penalty`` (the penalty costs of the original reward, e.g. MuJoCo's control
         cost) of each episode, and each metric the task reports beside M (``task.reported``) by its name.
     """
-    keys = {**EPISODE_KEYS, "penalty": "episode_penalty", **{n: f"episode_{n}" for n in task.reported}}
+    keys = {**EVALUATION_KEYS, **{n: f"episode_{n}" for n in task.reported}}
     out: dict[str, list[float]] = {name: [] for name in keys}
     if episodes == 0:
         return out

@@ -20,6 +20,8 @@ EPISODE_KEYS = {  # a record's name of each episode statistic -> the env's key
     "original_return": "episode_original_return",
     "return": "episode_return",
 }
+#: the statistics every evaluation episode has (a training's, and the penalty costs); any other is a reported metric
+EVALUATION_KEYS = {**EPISODE_KEYS, "penalty": "episode_penalty"}
 
 
 @dataclass
