@@ -124,7 +124,7 @@ def test_index_observations_train_as_their_one_hot():
     dense = []
     for s in (0, 1):  # as init_learners, with a dense observation
         torch.manual_seed(s)
-        dense.append(make_actor_critic(n, spec, 6))
+        dense.append(make_actor_critic(n, spec, 6, normalize_obs=True))
     net_i, net_d = BatchedActorCritic(index, CPU), BatchedActorCritic(dense, CPU)
     obs = _observations(task, 2, 300)
     one_hot = torch.nn.functional.one_hot(obs[..., 0], n).float()

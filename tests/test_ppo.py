@@ -45,7 +45,12 @@ def test_core_loss_equals_clip_ppo_loss(name, entropy, dist):
     task = tasks.get(name)
     env = make_env(task, "original", num_envs=4, seed=0)
     ac = make_actor_critic(
-        task.obs_dim, env.action_spec, task.discrete_actions, obs_categories=task.obs_categories, dist=dist
+        task.obs_dim,
+        env.action_spec,
+        task.discrete_actions,
+        normalize_obs=True,
+        obs_categories=task.obs_categories,
+        dist=dist,
     )
     if task.obs_categories:
         ac.norm.update(torch.randint(0, 50, (100, 1)))
@@ -100,9 +105,9 @@ def test_index_observation_networks_are_those_of_its_one_hot():
     """OneHotNorm + OneHotLinear on state indices = RunningNorm + Linear on their one-hot vectors."""
     n, spec = 40, make_env(tasks.get("taxi"), num_envs=2).action_spec
     torch.manual_seed(1)
-    dense = make_actor_critic(n, spec, 6)
+    dense = make_actor_critic(n, spec, 6, normalize_obs=True)
     torch.manual_seed(1)
-    index = make_actor_critic(n, spec, 6, obs_categories=n)
+    index = make_actor_critic(n, spec, 6, normalize_obs=True, obs_categories=n)
     for a, b in zip(dense.state_dict().values(), index.state_dict().values(), strict=True):  # same init and keys
         assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
     obs = torch.cat([torch.randint(0, n, (200, 1)), torch.full((300, 1), 3)])  # state 3 common: clipping on
@@ -202,11 +207,14 @@ def test_train_recipe_writes_outputs(tmp_path):
     assert state["env"] == "mock" and state["algo"]["name"] == "ppo"
     task = tasks.get("mock")
     env = make_env(task, "original")
-    ac = make_actor_critic(task.obs_dim, env.action_spec, task.discrete_actions)
+    algo = state["algo"]  # the saved training's network settings (the mock's algo_env normalises observations)
+    ac = make_actor_critic(
+        task.obs_dim, env.action_spec, task.discrete_actions, normalize_obs=algo["normalize_obs"], dist=algo["dist"]
+    )
     obs = torch.randn(5, task.obs_dim)
-    before = ac.dist(obs).loc
+    before = ac.dist(obs).mean
     ac.load_state_dict(state["state_dict"])  # the saved policy loads back into a fresh actor-critic
-    assert not torch.equal(ac.dist(obs).loc, before)
+    assert not torch.equal(ac.dist(obs).mean, before)
     assert all(torch.equal(v, state["state_dict"]["policy_body"][k]) for k, v in ac.policy_body.state_dict().items())
 
 

@@ -326,9 +326,9 @@ def make_actor_critic(
     discrete: int,
     hidden: tuple[int, ...] = (64, 64),
     activation: str = "tanh",
-    normalize_obs: bool = True,
+    normalize_obs: bool = False,
     obs_categories: int = 0,
-    dist: str = "tanh_normal",
+    dist: str = "normal",
 ) -> ActorCritic:
     """A PPO actor (Categorical for discrete actions, ``dist`` for continuous ones) and critic.
 
@@ -337,7 +337,7 @@ def make_actor_critic(
     action bounds, or ``normal``, an unsquashed diagonal Normal whose actions the env clips (SB3's).
     With ``obs_categories = n > 0`` the observation is a state index (int64 ``[..., 1]``) and
     the networks are those of its ``n``-wide one-hot (:class:`OneHotNorm`, :class:`OneHotLinear`):
-    the same function, without the one-hot's cost.
+    the same function, without the one-hot's cost. The defaults are :class:`~revolverl.rl.ppo.PPOConfig`'s.
     """
     if obs_categories and obs_categories != obs_dim:
         raise ValueError(f"obs_categories={obs_categories} must equal obs_dim={obs_dim} (the one-hot's width)")
