@@ -18,13 +18,22 @@ from __future__ import annotations
 import gzip
 import json
 import math
+import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from revolverl.analysis.aggregate import aggregate, aggregate_markdown, book_tasks
-from revolverl.analysis.book import COMPARISONS, JOURNAL, generations_to_level, journal_of, result_tables, table2_book
+from revolverl.analysis.book import (
+    COMPARISONS,
+    JOURNAL,
+    generations_to_level,
+    journal_of,
+    result_figures,
+    result_tables,
+    table2_book,
+)
 from revolverl.analysis.stats import paired_permutation_test, permutation_test, seed_permutation_test
 from revolverl.api.reproduce import ResultPlan, reproduce
 from revolverl.runtime.journal import read_jsonl
@@ -121,6 +130,15 @@ def check_result(folder: Path) -> None:
 @pytest.mark.parametrize("folder", COMMITTED, ids=[p.name for p in COMMITTED])
 def test_committed_tables_recompute(folder: Path):
     check_result(folder)
+
+
+def test_a_reported_metric_is_drawn_beside_the_learning_curves(tmp_path: Path):
+    # Bipedal Walker's M is -1 in every episode; the hull distance it reports gets its own violins, per reward
+    folder = Path(shutil.copytree(ROOT / "bipedal_walker", tmp_path / "bipedal_walker"))
+    for png in folder.glob("*.png"):
+        png.unlink()
+    written = {p.name for p in result_figures(folder, (-1.0, 1.0))}
+    assert written == {"learning_curves.png", "tac.png", "hull_distance.png"}  # its reward has no penalty terms
 
 
 def test_committed_aggregate_recomputes():

@@ -10,9 +10,10 @@
 #   halving, 1 seed x 30k PPO frames, then validation (4 programs + the original x 3 seeds x 30k); comparison
 #   5 seeds x 50k frames x 20 evaluation episodes (of up to 1,600 steps: 100 would cost as much as the trainings),
 #   6 rewards (original, the chosen program, LISR, EORP, ReLara, ROSA; the reward has no penalty terms to drop).
-#   The gymnasium Box2D env steps one by one in Python: a single PPO run trained at 1.3k frames/s on 2026-12-24
-#   with a MuJoCo result running beside it (Hopper's batched physics 3.4k in the same conditions). Not run yet;
-#   estimated 1-1.5 h alone.
+#   The gymnasium Box2D env steps one by one in Python. Measured 2026-12-24: 40 min in all (the evolves with
+#   their validation 19 min, the comparison 21; tests beside it for about 5), a PPO training of 50k frames
+#   with its 20 evaluation episodes 23-30 s, LISR 134-161 s, EORP 179-226 s. No policy reached the end: M was
+#   -1 in every episode, every program tied, and the verdict rests on hull_distance (docs/results.md, claim 17).
 # Budget (paper): 50 programs x 100 generations x 10 seeds x 1M frames; comparison 50 seeds x 1M frames.
 name: bipedal_walker
 env: bipedal_walker

@@ -286,18 +286,20 @@ def result_figures(folder: str | Path, bounds: tuple[float | None, float | None]
             )
         )
         _, runs = loaded["compare"]
-        costs = {
-            s["label"]: [c for x in runs if x.reward == r and x.error is None for c in x.episodes.get("penalty", [])]
-            for r, s in data["compare"]["rewards"].items()
-        }
-        costs = {k: v for k, v in costs.items() if v and np.ptp(v) > 0}
-        if costs:
+        rewards = data["compare"]["rewards"]
+        costs = {k: v for k, v in _episode_values(rewards, runs, "penalty").items() if v and np.ptp(v) > 0}
+        # the penalty costs, and each metric the task reports beside M (e.g. Bipedal Walker's hull_distance)
+        reported = sorted({name for s in rewards.values() for name in s.get("reported", {})})
+        violins = {"control_cost": ("episode control cost", "penalty cost", costs)} if costs else {}
+        violins |= {name: (f"episode {name}", name, _episode_values(rewards, runs, name)) for name in reported}
+        for stem, (ylabel, what, values) in violins.items():
             written.append(
                 plot_violins(
-                    costs,
-                    folder / "control_cost.png",
-                    figsize=(max(6.0, 1.3 * len(costs)), 4.5),
-                    title=f"{env}: penalty cost per evaluation episode",
+                    values,
+                    folder / f"{stem}.png",
+                    ylabel=ylabel,
+                    figsize=(max(6.0, 1.3 * len(values)), 4.5),
+                    title=f"{env}: {what} per evaluation episode",
                     legend=False,  # the tick labels name each violin; a legend covered the tallest
                 )
             )
@@ -323,6 +325,14 @@ def result_figures(folder: str | Path, bounds: tuple[float | None, float | None]
             )
         )
     return written
+
+
+def _episode_values(rewards: dict[str, Any], runs: list, key: str) -> dict[str, list[float]]:
+    """Each reward's (by its label) evaluation episodes' values of ``key``, pooled over its seeds."""
+    return {
+        s["label"]: [v for x in runs if x.reward == r and x.error is None for v in x.episodes.get(key, [])]
+        for r, s in rewards.items()
+    }
 
 
 def _beside_paper(table: list[str], envs: list[str]) -> list[str]:
