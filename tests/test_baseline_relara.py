@@ -54,6 +54,20 @@ def test_reward_agent_ppo_inherits_algo_unless_set():
     ppo = relara.Config(gamma=0.9, epochs=1, minibatch_size=128, lr=1e-4).ppo(algo)
     assert (ppo.gamma, ppo.epochs, ppo.minibatch_size, ppo.lr) == (0.9, 1, 128, 1e-4)
     assert relara.Config().beta == 0.2 and relara.Config().shaping_scale == 1.0  # run-ReLara.py defaults
+    assert relara.Config().ppo(tiny(normalize_obs=True)).normalize_obs  # algo's, unless set
+    assert not relara.Config(normalize_obs=False).ppo(tiny(normalize_obs=True)).normalize_obs
+
+
+def test_on_humanoid_the_reward_agent_needs_its_input_normalised():
+    # Humanoid's state reaches ~4,000 beside actions within 0.4: the default learner (no normalisation) passes
+    # that to the RA, whose TanhNormal saturates; its parameters are NaN by its third batch, and the option
+    # the humanoid results set (baselines.relara.normalize_obs=true) trains it (2026-12-24: every seed failed)
+    task, algo = tasks.get("humanoid"), PPOConfig(frames=6144, compile=False)
+    with pytest.raises(RuntimeError, match=r"std >= 0\.0"):
+        baselines.train("relara", task, algo, seed=1500)
+    res = baselines.train("relara", task, algo, seed=1500, options={"normalize_obs": True})
+    assert res.info["ra_updates"] == 3 and math.isfinite(res.info["shaping_std"])
+    assert all(torch.isfinite(p).all() for p in res.step_reward.ra.ac.parameters())
 
 
 def evaluate_step(task):

@@ -11,6 +11,9 @@
 #   comparison 5 seeds x 50k frames x 100 evaluation episodes, 7 rewards (original, no_penalty, the chosen
 #   program, LISR, EORP, ReLara, ROSA): Ant's budget. Estimated from the measured rate (4.2k frames/s for
 #   2 x 8 learners) about 2 3/4 h; LISR and EORP cost the most. Not run yet.
+# ReLara's reward agent normalises its input (baselines.relara.normalize_obs=true): the default learner does not
+#   normalise observations, and Humanoid's reach about 4,000; an RA without it went NaN in its second update on
+#   every seed (2026-12-24, the first comparison; the PA's Normal policy trains on them unnormalised).
 # Budget (paper): 50 programs x 100 generations x 10 seeds x 1M frames; comparison 50 seeds x 1M frames.
 name: humanoid_standup
 env: humanoid_standup
@@ -22,5 +25,5 @@ evolve: [experiment=quick, gp.pop=16, gp.generations=4, evaluator.batch=16, gp.f
          algo.frames=30000, algo.compile=false]
 evolved: best
 compare:
-  overrides: [seed=1, seeds=5, eval_episodes=100, algo.frames=50000, algo.compile=false]
+  overrides: [seed=1, seeds=5, eval_episodes=100, algo.frames=50000, algo.compile=false, baselines.relara.normalize_obs=true]
   rewards: [original, no_penalty, lisr, eorp, relara, rosa]

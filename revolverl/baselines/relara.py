@@ -87,6 +87,10 @@ class Config:
             for both agents).
         epochs, minibatch_size, clip_epsilon, entropy_coeff, anneal_lr: the RA's PPO
             (no published value: the paper uses SAC); None: ``algo``'s.
+        normalize_obs: the RA's running normalisation of its input ``(s, a)``; None: ``algo``'s (ours).
+            Set it where the state's scale dwarfs the action's: on Humanoid (state entries up to about
+            4,000, actions within 0.4) an RA without it saturated its TanhNormal and its parameters went
+            NaN in its second update on every seed (2026-12-24), which the PA's Normal policy survives.
     """
 
     beta: float = 0.2  # run-ReLara.py --beta
@@ -102,6 +106,7 @@ class Config:
     clip_epsilon: float | None = None
     entropy_coeff: float | None = None
     anneal_lr: bool | None = None
+    normalize_obs: bool | None = None
 
     def __post_init__(self):
         self.hidden = tuple(self.hidden)
@@ -138,7 +143,16 @@ class Config:
         size = self.minibatch_size
         check_value(size is None or size <= algo.frames_per_batch, f"baselines.{NAME}.minibatch_size", size,
                     f"at most algo.frames_per_batch={algo.frames_per_batch}")  # fmt: skip
-        keys = ("gamma", "lmbda", "epochs", "minibatch_size", "clip_epsilon", "entropy_coeff", "anneal_lr")
+        keys = (
+            "gamma",
+            "lmbda",
+            "epochs",
+            "minibatch_size",
+            "clip_epsilon",
+            "entropy_coeff",
+            "anneal_lr",
+            "normalize_obs",
+        )
         overrides = {k: getattr(self, k) for k in keys if getattr(self, k) is not None}
         return dataclasses.replace(algo, lr=self.lr, hidden=self.hidden, activation=self.activation, **overrides)
 
