@@ -10,7 +10,8 @@
 #   successive halving, 1 seed x 30k PPO frames, then validation (4 programs + the original x 3 seeds x 30k);
 #   comparison 5 seeds x 50k frames x 100 evaluation episodes, 7 rewards (original, no_penalty, the chosen
 #   program, LISR, EORP, ReLara, ROSA): Ant's budget. Estimated from the measured rate (5.7k frames/s for
-#   2 x 8 learners) about 2 1/4 h; LISR and EORP cost the most. Not run yet.
+#   2 x 8 learners) about 2 1/4 h; measured 2026-12-24: 48 min (the evolves with their validation 16 min, the
+#   comparison 32, EORP about 5 min a training, 2 at a time).
 # ReLara's reward agent normalises its input (baselines.relara.normalize_obs=true): the default learner does not
 #   normalise observations, and Humanoid's reach about 4,000; an RA without it went NaN in its second update on
 #   every seed (2026-12-24, the first comparison; the PA's Normal policy trains on them unnormalised).
