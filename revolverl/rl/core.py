@@ -120,7 +120,8 @@ class PPOCore:
         >>> from torchrl.data import Categorical
         >>> from revolverl.rl import PPOConfig
         >>> from revolverl.rl.networks import make_actor_critic
-        >>> net = BatchedActorCritic([make_actor_critic(3, Categorical(2, shape=(4,)), 2) for _ in range(2)])
+        >>> acs = [make_actor_critic(3, Categorical(2, shape=(4,)), 2, normalize_obs=True) for _ in range(2)]
+        >>> net = BatchedActorCritic(acs)
         >>> core = PPOCore(net, PPOConfig(frames_per_batch=64, num_envs=4, minibatch_size=16, epochs=1))
         >>> k, e, t = 2, 4, 16  # learners, envs, steps
         >>> obs, next_obs = torch.randn(k, e, t, 3), torch.randn(k, e, t, 3)

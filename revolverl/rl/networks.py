@@ -238,9 +238,9 @@ class BatchedActorCritic:
             >>> from torchrl.data import Bounded
             >>> from revolverl.rl.networks import make_actor_critic
             >>> spec = Bounded(-torch.ones(5, 3), torch.ones(5, 3), shape=(5, 3))  # 5 envs, 3 action dims
-            >>> net = BatchedActorCritic([make_actor_critic(4, spec, 0) for _ in range(2)])
+            >>> net = BatchedActorCritic([make_actor_critic(4, spec, 0, dist="tanh_normal") for _ in range(2)])
             >>> action, log_prob = net.sample(torch.randn(2, 5, 4))
-            >>> action.shape, log_prob.shape, bool(action.abs().max() <= 1)
+            >>> action.shape, log_prob.shape, bool(action.abs().max() <= 1)  # a TanhNormal's within the bounds
             (torch.Size([2, 5, 3]), torch.Size([2, 5]), True)
         """
         dist = self.dist(self.norm(obs))
