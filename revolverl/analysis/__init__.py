@@ -3,7 +3,7 @@
 Plain functions over arrays and files a run wrote; nothing here imports hydra or trains anything.
 """
 
-from revolverl.analysis.comparison_figure import ComparisonRow, comparison_row, plot_comparison
+from revolverl.analysis.comparison_figure import ComparisonRow, comparison_row, episode_values, plot_comparison
 from revolverl.analysis.curves import (
     CurveBand,
     align_curves,
@@ -50,6 +50,7 @@ __all__ = [
     "bootstrap_ci",
     "comparison_row",
     "curve_band",
+    "episode_values",
     "episodic_stability",
     "final_performance",
     "frames_to_threshold",

@@ -32,7 +32,7 @@ from revolverl.analysis.chosen import (
     seed_dirs,
     short,
 )
-from revolverl.analysis.comparison_figure import comparison_row, plot_comparison
+from revolverl.analysis.comparison_figure import comparison_row, episode_values, plot_comparison
 from revolverl.analysis.plots import plot_curve_panels, plot_tac, plot_violins
 from revolverl.analysis.stats import PERMUTATIONS
 from revolverl.analysis.summary import ci_dict, fmt_ci, markdown, summarize, table2
@@ -287,11 +287,12 @@ def result_figures(folder: str | Path, bounds: tuple[float | None, float | None]
         )
         _, runs = loaded["compare"]
         rewards = data["compare"]["rewards"]
-        costs = {k: v for k, v in _episode_values(rewards, runs, "penalty").items() if v and np.ptp(v) > 0}
+        labels = {r: s["label"] for r, s in rewards.items()}
+        costs = {k: v for k, v in episode_values(runs, labels, "penalty").items() if v and np.ptp(v) > 0}
         # the penalty costs, and each metric the task reports beside M (e.g. Bipedal Walker's hull_distance)
         reported = sorted({name for s in rewards.values() for name in s.get("reported", {})})
         violins = {"control_cost": ("episode control cost", "penalty cost", costs)} if costs else {}
-        violins |= {name: (f"episode {name}", name, _episode_values(rewards, runs, name)) for name in reported}
+        violins |= {name: (f"episode {name}", name, episode_values(runs, labels, name)) for name in reported}
         for stem, (ylabel, what, values) in violins.items():
             written.append(
                 plot_violins(
@@ -325,14 +326,6 @@ def result_figures(folder: str | Path, bounds: tuple[float | None, float | None]
             )
         )
     return written
-
-
-def _episode_values(rewards: dict[str, Any], runs: list, key: str) -> dict[str, list[float]]:
-    """Each reward's (by its label) evaluation episodes' values of ``key``, pooled over its seeds."""
-    return {
-        s["label"]: [v for x in runs if x.reward == r and x.error is None for v in x.episodes.get(key, [])]
-        for r, s in rewards.items()
-    }
 
 
 def _beside_paper(table: list[str], envs: list[str]) -> list[str]:

@@ -26,7 +26,7 @@ from revolverl.analysis.plots import Bounds, PlotResult, colors_for, draw_curves
 from revolverl.analysis.summary import training_curve
 from revolverl.evaluation.records import RunRecord
 
-__all__ = ["ComparisonRow", "comparison_row", "plot_comparison"]
+__all__ = ["ComparisonRow", "comparison_row", "episode_values", "plot_comparison"]
 
 #: the reward specs of the main panel: the original and evolved programs (the others: no_penalty, baselines)
 MAIN_PREFIXES = ("expr:", "file:")
@@ -66,6 +66,20 @@ def comparison_row(rewards: Sequence[str], runs: Sequence[RunRecord], labels: Ma
         if ok:
             finals[name] = [x.F_post for x in ok]
     return ComparisonRow(main, others, finals, labels.get("original", "original") if "original" in rewards else None)
+
+
+def episode_values(runs: Sequence[RunRecord], labels: Mapping[str, str], key: str) -> dict[str, list[float]]:
+    """Each reward's evaluation-episode values of ``key`` (e.g. ``penalty``), its seeds pooled, by its label.
+
+    Args:
+        runs: a comparison's trainings (failed ones left out).
+        labels: reward spec -> label, in the order wanted.
+        key: an episode statistic of the records (``RunRecord.episodes``).
+    """
+    return {
+        label: [v for x in runs if x.reward == r and x.error is None for v in x.episodes.get(key, [])]
+        for r, label in labels.items()
+    }
 
 
 def plot_comparison(

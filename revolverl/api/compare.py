@@ -13,6 +13,7 @@ from tqdm import tqdm
 from revolverl import baselines
 from revolverl.analysis import (
     comparison_row,
+    episode_values,
     markdown,
     plot_comparison,
     plot_learning_curves,
@@ -137,7 +138,7 @@ def _plots(out: Path, task: Task, rewards: list[str], runs: list[RunRecord], sum
         plot_learning_curves(row.others, out / "learning_curves.png", title=f"{task.name}: training fitness",
                              bounds=task.metric.bounds)  # fmt: skip
     plot_tac({s["label"]: s["tac"] for s in summary.values()}, out / "tac.png", title=f"{task.name}: TAC per reward")
-    costs = {labels[r]: [c for x in ok if x.reward == r for c in x.episodes.get("penalty", [])] for r in rewards}
+    costs = episode_values(ok, labels, "penalty")
     if task.has_penalty and any(costs.values()):
         plot_violins({k: v for k, v in costs.items() if v}, out / "control_cost.png",
                      title=f"{task.name}: penalty cost per evaluation episode")  # fmt: skip

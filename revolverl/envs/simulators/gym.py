@@ -42,7 +42,6 @@ class GymSim(Simulator):
         self._obs = np.zeros((num_envs, len(task.obs_names)))
         self._info = {k: np.zeros(num_envs) for k in task.info_keys}
         self._spare = {k: np.zeros(num_envs) for k in task.info_keys}  # the next step's info (double-buffered)
-        self._reports = bool(task.reported)  # read once: most tasks report nothing beside M
         self.last: list[tuple] = [None] * num_envs
         # a state-index observation decodes by a row of the task's own decode of every state, computed
         # once: the same values, without decode's array arithmetic on every step (Taxi: ~15 us a step)
@@ -121,9 +120,7 @@ class GymSim(Simulator):
             torch.as_tensor(task.metric_term(b), dtype=torch.float64, device=dev),
             torch.as_tensor(task.penalty(b), dtype=torch.float32, device=dev),
             self._tensors(task.info_values(b)),
-            {k: torch.as_tensor(v, dtype=torch.float64, device=dev) for k, v in task.reported_terms(b).items()}
-            if self._reports
-            else {},
+            {k: torch.as_tensor(v, dtype=torch.float64, device=dev) for k, v in task.reported_terms(b).items()},
         )
 
     def _tensors(self, values: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
