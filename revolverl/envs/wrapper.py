@@ -58,7 +58,8 @@ class EvolvedRewardWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self._plan = FeaturePlan(self.task, program.used_features)
         self._metric = self.task.metric
         discrete = bool(self.task.discrete_actions)
-        self._dtype, self._shape = (np.int64, (1,)) if discrete else (np.float32, (1, -1))
+        # the action's buffer, filled in place each step (casts as np.asarray would, ~0.3 us less)
+        self._act = np.zeros(1, np.int64) if discrete else np.zeros((1, *env.action_space.shape), np.float32)
         self._elapsed = np.zeros(1, dtype=np.int64)
         self._fitness = np.zeros(1)
         self._reporting = self.task.reported  # the task's metrics beside M, read once (a property builds them)
@@ -72,7 +73,8 @@ class EvolvedRewardWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         return obs, info
 
     def step(self, action):
-        act = np.asarray(action, dtype=self._dtype).reshape(self._shape)
+        act = self._act
+        act[...] = action
         self._elapsed[0] += 1  # in place (the step's batch is read here only), on the item: a ufunc costs ~1 us
         b = self._sim.step_batch(act, self._elapsed)
         obs, reward, terminated, truncated, info = self._sim.last[0]

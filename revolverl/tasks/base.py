@@ -24,7 +24,7 @@ from revolverl.runtime.registry import Registry
 METRIC_MODES = ("sum", "mean", "last")
 
 
-@dataclass
+@dataclass(slots=True)  # slots: built on every step, one env's included (~0.3 us less)
 class StepBatch:
     """One batched transition, as numpy arrays with a leading env dim ``E``.
 
