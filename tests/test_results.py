@@ -256,6 +256,27 @@ def test_a_result_resumes_from_its_committed_stages_on_another_machine(tiny: Pat
     check_result(copy)
 
 
+def test_an_ablation_runs_seed_by_seed_so_a_stopped_run_leaves_whole_pairs(tmp_path: Path, monkeypatch):
+    import revolverl.api.reproduce as rp
+
+    class Stopped(Exception):
+        pass
+
+    ran = []
+
+    def stage(cfg, work, out, progress):
+        ran.append((out.parent.name, out.name, cfg["fitness"]["mode"]))
+        if len(ran) == 3:
+            raise Stopped  # the machine goes away during the third evolve
+
+    monkeypatch.setattr(rp, "_evolve_stage", stage)
+    plan = tiny_plan(tmp_path)
+    plan.evolves, plan.compare = {}, None
+    with pytest.raises(Stopped):
+        reproduce(plan, progress=False)
+    assert ran == [("total", "seed0", "total"), ("post", "seed0", "post"), ("total", "seed1", "total")]
+
+
 @pytest.mark.xdist_group("tiny_result")
 def test_a_committed_stage_with_other_settings_is_refused_not_reused(tiny: Path, tmp_path: Path):
     import shutil

@@ -301,9 +301,13 @@ def reproduce(plan: ResultPlan, progress: bool = True) -> list[Path]:
         if cfg is not None:
             cfg = {**cfg, "rewards": _with_evolved(cfg.get("rewards", ["original"]), evolved)}
             _compare_stage(cfg, plan.work / name, out / name, progress)
-    for mode, seeds in plan.ablation.items():  # in the config's order: the first arm is the reference
-        for s, c in sorted(seeds.items()):
-            _evolve_stage(c, plan.work / "ablation" / mode / f"seed{s}", out / "ablation" / mode / f"seed{s}", progress)
+    # seed by seed, each seed's arms in the config's order (the first arm is the reference): a run stopped
+    # half-way leaves whole pairs, which the paired seed-level test can use
+    for s in sorted({s for seeds in plan.ablation.values() for s in seeds}):
+        for mode, seeds in plan.ablation.items():
+            if s in seeds:
+                stage = Path("ablation", mode, f"seed{s}")
+                _evolve_stage(seeds[s], plan.work / stage, out / stage, progress)
     write_tables(out)
     figures = result_figures(out, plan.bounds)
     book = [table2_book(out.parent), *filter(None, [selection_book(out.parent)])]
