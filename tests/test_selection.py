@@ -174,4 +174,4 @@ def test_committed_results_pin_the_search_choice_or_validate():
             continue
         assert pinned == {not validated.pop()}, name
     assert kinds["hopper"] == kinds["swimmer"] == kinds["ant"] == 4 and kinds["taxi"] == 0
-    assert search_only == ["ablation_ant"]
+    assert search_only == ["ablation_ant", "ablation_humanoid"]
