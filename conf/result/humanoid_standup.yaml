@@ -10,7 +10,10 @@
 #   successive halving, 1 seed x 30k PPO frames, then validation (4 programs + the original x 3 seeds x 30k);
 #   comparison 5 seeds x 50k frames x 100 evaluation episodes, 7 rewards (original, no_penalty, the chosen
 #   program, LISR, EORP, ReLara, ROSA): Ant's budget. Estimated from the measured rate (4.2k frames/s for
-#   2 x 8 learners) about 2 3/4 h; LISR and EORP cost the most. Not run yet.
+#   2 x 8 learners) about 2 3/4 h; LISR and EORP cost the most. Measured (2026-12-24/25, over two sessions): about
+#   1 3/4 h. The evolves with their validation took 14, 28 and 19 min (the first two partly paused while CI ran;
+#   the second's validation finished after the resume, from its journal), the comparison 49 min (EORP about 6 min a
+#   training, LISR 3-5, two at a time).
 # ReLara's reward agent normalises its input (baselines.relara.normalize_obs=true): the default learner does not
 #   normalise observations, and Humanoid's reach about 4,000; an RA without it went NaN in its second update on
 #   every seed (2026-12-24, the first comparison; the PA's Normal policy trains on them unnormalised).
