@@ -24,11 +24,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from revolverl.analysis.ablation import generations_to_level
 from revolverl.analysis.aggregate import aggregate, aggregate_markdown, book_tasks
 from revolverl.analysis.book import (
     COMPARISONS,
     JOURNAL,
-    generations_to_level,
     journal_of,
     result_figures,
     result_tables,
@@ -354,6 +354,29 @@ def test_generations_to_level_and_table2(tmp_path: Path):
     assert math.isinf(generations_to_level(rows, 3.0))
     text = table2_book(tmp_path).read_text()
     assert "No result with a comparison" in text and "| taxi | 0.9615 |" in text
+
+
+def test_the_ablation_pairs_its_arms_by_gp_seed_and_codes_a_level_never_reached(tmp_path: Path):
+    from revolverl.analysis.ablation import ablation_lines, ablation_summary
+
+    bests = {  # best F_post per generation 0-2 of GP seeds 0-2; the level is 1.0
+        "post": [[0.1, 0.2, 0.3], [0.1, 1.5, 1.5], [1.2, 1.2, 1.2]],  # never (coded 3), 1, 0
+        "total": [[0.1, 1.1, 1.1], [1.0, 1.0, 1.0], [1.2, 1.3, 1.3]],  # 1, 0, 0
+    }
+    for mode, seeds in bests.items():
+        for s, values in enumerate(seeds):
+            d = tmp_path / mode / f"seed{s}"
+            d.mkdir(parents=True)
+            (d / "logbook.csv").write_text("gen,best_F_post\n" + "".join(f"{g},{v}\n" for g, v in enumerate(values)))
+    modes = ablation_summary(tmp_path, 1.0)
+    assert modes["post"]["generations_per_seed"] == [math.inf, 1.0, 0.0] and "vs_reference" not in modes["post"]
+    t = modes["total"]["vs_reference"]
+    # generations, total - post: (1 - 3, 0 - 1, 0 - 0), mean -1; of the 8 sign patterns 4 reach |mean| >= 1
+    assert t["seeds_paired"] == 3 and t["generations"] == {"difference": -1.0, "pvalue": 0.5}
+    # best F_post: (1.1 - 0.3, 1.0 - 1.5, 1.3 - 1.2)
+    assert t["final_F_post"]["difference"] == pytest.approx(0.4 / 3) and t["seeds_ahead"] == 2
+    text = "\n".join(ablation_lines(1.0, modes))
+    assert "| `post` | never, 0.3 | 1, 1.5 | 0, 1.2 |" in text and "| `total` | 3 | -1 | 0.5 |" in text
 
 
 RESULT_CONFIGS = sorted(p.stem for p in (ROOT.parents[1] / "conf" / "result").glob("*.yaml"))

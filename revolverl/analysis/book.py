@@ -15,13 +15,13 @@ from __future__ import annotations
 import csv
 import io
 import json
-import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from omegaconf import OmegaConf
 
+from revolverl.analysis.ablation import ablation_lines, ablation_summary
 from revolverl.analysis.arms_figure import plot_arms
 from revolverl.analysis.chosen import (
     arms_lines,
@@ -35,7 +35,7 @@ from revolverl.analysis.chosen import (
 from revolverl.analysis.comparison_figure import comparison_row, episode_values, plot_comparison
 from revolverl.analysis.plots import plot_curve_panels, plot_tac, plot_violins
 from revolverl.analysis.stats import PERMUTATIONS
-from revolverl.analysis.summary import ci_dict, fmt_ci, markdown, summarize, table2
+from revolverl.analysis.summary import markdown, summarize, table2
 from revolverl.evaluation.records import RunRecord, read_journal
 from revolverl.rl.curves import THRESHOLD
 from revolverl.runtime.files import atomic_write_text, write_json
@@ -96,43 +96,6 @@ def _summary(cfg: dict[str, Any], runs: list[RunRecord], labels: dict[str, str] 
     for key, s in summary.items():
         s["label"] = (labels or {}).get(key, s["label"])
     return summary
-
-
-def generations_to_level(logbook: list[dict[str, Any]], level: float, column: str = "best_F_post") -> float:
-    """The first generation whose best-so-far ``column`` reaches ``level``; ``inf`` if none does.
-
-    Examples:
-        >>> rows = [{"gen": 0, "best_F_post": 1.0}, {"gen": 1, "best_F_post": 5.0}, {"gen": 2, "best_F_post": 3.0}]
-        >>> generations_to_level(rows, 4.0), generations_to_level(rows, 9.0)
-        (1.0, inf)
-    """
-    best = -math.inf
-    for row in logbook:
-        value = float(row[column])
-        best = max(best, value) if math.isfinite(value) else best
-        if best >= level:
-            return float(row["gen"])
-    return math.inf
-
-
-def ablation_summary(folder: Path, level: float) -> dict[str, dict[str, Any]]:
-    """Per fitness mode (``ablation/<mode>/``): generations to reach ``level`` of F_post, and the final F_post."""
-    out = {}
-    for mode in sorted(d.name for d in folder.iterdir() if d.is_dir()):
-        books = [logbook(d / "logbook.csv") for d in seed_dirs(folder / mode)]
-        gens = [generations_to_level(b, level) for b in books]
-        final = [
-            max((float(r["best_F_post"]) for r in b if math.isfinite(float(r["best_F_post"]))), default=math.nan)
-            for b in books
-        ]
-        out[mode] = {
-            "seeds": len(books),
-            "reached": sum(math.isfinite(g) for g in gens),
-            "generations": ci_dict(gens),
-            "generations_per_seed": gens,
-            "final_F_post": ci_dict(final),
-        }
-    return out
 
 
 def for_table2(summary: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
@@ -204,20 +167,7 @@ def result_tables(folder: str | Path) -> tuple[str, dict[str, Any]]:
             level = float(level)
             abl = ablation_summary(folder / "ablation", level)
             data["ablation"] = {"level": level, "modes": abl}
-            lines += [
-                f"## F_train ablation: generations until the best F_post so far reaches {level:g}",
-                "",
-                "Mean [95% t-interval] over the GP seeds that reach it.",
-                "",
-                "| fitness.mode | GP seeds | reached | generations to level | best F_post of the run |",
-                "| --- | --- | --- | --- | --- |",
-            ]
-            lines += [
-                f"| `{m}` | {a['seeds']} | {a['reached']} | {fmt_ci(a['generations'], interval=True)} "
-                f"| {fmt_ci(a['final_F_post'], interval=True)} |"
-                for m, a in abl.items()
-            ]
-            lines.append("")
+            lines += ablation_lines(level, abl)
         arms = arms_validation(folder / "ablation", list(spec.get("arms") or spec.get("modes") or []))
         if arms is not None:
             data["arms"] = arms
