@@ -4,8 +4,9 @@ and the best F_post of its run, and each mode against the search without F_train
 The arms of one GP seed share generation 0 (the same seed draws the same random programs), so the seed is
 the unit of replication and the arms are compared pair by pair: exact sign-flip tests over the GP seeds
 (:func:`~revolverl.analysis.stats.paired_permutation_test`), which cannot go below ``2 / 2^n`` on ``n``
-seeds. A seed that never reached the level counts as reaching it one generation after its last: the
-test's statistic then bounds the saving from below, and the test stays exact.
+seeds. A seed that never reached the level counts as reaching it one generation after its last: a
+censored value, so the test stays exact, and the difference understates the saving of a mode whose
+reference arm never reached the level (and overstates it the other way round).
 """
 
 from __future__ import annotations
