@@ -10,8 +10,8 @@
 #   logbooks of 2026-12-24 before this run: GP seeds 0-2 had a best F_post of 0.60, 0.11 and 0.62 in generation 0
 #   and 0.63, 0.29 and 0.62 after 4 generations; 0.63 is the highest any of them reached (seed 0, generation 2),
 #   above every generation 0's best.
-# Estimated from the humanoid result's evolves (2026-12-24: 5.3 min for 4 generations with their validation, about
-#   3.6k frames/s): about 1 3/4 h for the 16. Not run yet.
+# Wall time: about 75 min measured (2026-12-25, 01:42-03:25 less two pauses of about 13 min each for CI; 3.3-5 min
+#   an evolve alone, up to 18 beside CI). Estimated beforehand at about 1 3/4 h from the humanoid result's evolves.
 # Budget (paper): 50 programs x 100 generations x 10 seeds x 1M frames per mode, on Ant and Humanoid.
 name: ablation_humanoid
 env: humanoid
