@@ -297,8 +297,8 @@ def test_a_committed_stage_with_other_settings_is_refused_not_reused(tiny: Path,
 
 def test_named_arms_are_compared_by_their_validated_outcome(tmp_path: Path):
     # an ablation's arms may be any levers: each arm's chosen programs by their validation F_post, the first arm the
-    # reference, the seed-level exact test over GP seeds
-    from revolverl.analysis.stats import seed_permutation_test
+    # reference, the exact sign-flip test paired by GP seed (the arms share generation 0)
+    from revolverl.analysis.stats import paired_permutation_test
 
     base = tiny_plan(tmp_path).evolves[0]
     seeded = base | {"gp": {"pop": 4, "generations": 1, "seed_programs": ["mul(x_velocity, 2.0)"]}}
@@ -322,7 +322,8 @@ def test_named_arms_are_compared_by_their_validated_outcome(tmp_path: Path):
             posts[arm].append(float(np.mean(figs)))
         assert data["arms"]["arms"][arm]["validation_F_post"] == pytest.approx(posts[arm], rel=1e-12)
     vs = data["arms"]["arms"]["seeded"]["vs_reference"]
-    assert vs["seed_pvalue"] == pytest.approx(seed_permutation_test(posts["seeded"], posts["plain"]).pvalue)
+    assert vs["seed_pvalue"] == pytest.approx(paired_permutation_test(posts["seeded"], posts["plain"]).pvalue)
+    assert vs["seeds_paired"] == 2 and vs["seed_pvalue"] >= 0.5  # 2 pairs: 4 sign patterns, the observed among them
     assert vs["difference"] == pytest.approx(np.mean(posts["seeded"]) - np.mean(posts["plain"]))
     text = (plan.out / "tables.md").read_text()
     assert "## Arms, by their validated outcome" in text and "| `seeded` | 0, 1 |" in text

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from revolverl.analysis.selection import Validation
-from revolverl.analysis.stats import seed_permutation_test
+from revolverl.analysis.stats import paired_permutation_test
 from revolverl.analysis.summary import ci_dict
 from revolverl.evaluation.records import read_journal
 from revolverl.runtime.files import atomic_write_text
@@ -138,9 +138,9 @@ def arms_validation(folder: Path, order: list[str]) -> dict[str, Any] | None:
     """An ablation's arms (``ablation/<arm>/seed<s>/``) by their validated outcome; None where no seed was validated.
 
     Per arm: each GP seed's chosen program, its F_post on the validation seeds, the original reward's there and the
-    advantage, the verdicts; and against the first arm (``order``'s first present, the reference) the seed-level
-    exact permutation test of the chosen programs' validation F_post, a value per GP seed (the verdict's test), and
-    the GP seeds ahead of the same seed's in the reference (arms share generation 0's random trees).
+    advantage, the verdicts; and against the first arm (``order``'s first present, the reference) the exact
+    sign-flip test of the chosen programs' validation F_post paired by GP seed (arms share generation 0's random
+    trees, as the F_train ablation's modes do: :mod:`revolverl.analysis.ablation`), with the GP seeds ahead.
     """
     names = [a for a in order if (folder / a).is_dir()]
     names += sorted(d.name for d in folder.iterdir() if d.is_dir() and d.name not in names)
@@ -163,9 +163,10 @@ def arms_validation(folder: Path, order: list[str]) -> dict[str, Any] | None:
             "verdicts": [r["validation"]["verdict"] for r in rows],
             "validation_F_post_ci": ci_dict(post),
         }
-        if a != ref:
-            test = seed_permutation_test(post, list(ref_post.values()))
-            paired = [(r["validation"]["figure"], ref_post[r["seed"]]) for r in rows if r["seed"] in ref_post]
+        paired = [(r["validation"]["figure"], ref_post[r["seed"]]) for r in rows if r["seed"] in ref_post]
+        paired = [(x, y) for x, y in paired if math.isfinite(x + y)]
+        if a != ref and paired:
+            test = paired_permutation_test([x for x, _ in paired], [y for _, y in paired])
             ahead = sum(x > y for x, y in paired)
             entry["vs_reference"] = {"difference": float(test.statistic), "seed_pvalue": float(test.pvalue),
                                      "seeds_ahead": ahead, "seeds_paired": len(paired)}  # fmt: skip
@@ -181,7 +182,8 @@ def arms_lines(data: dict[str, Any]) -> list[str]:
         "",
         "Per arm and GP seed, the chosen program's F_post on the validation seeds (`validation F_post`, what the",
         "search hands back), the original reward's under the same arm, and the verdict. Against the reference arm",
-        f"(`{ref}`): the exact permutation test over GP seeds of the chosen programs' validation F_post.",
+        f"(`{ref}`): the mean per-GP-seed difference of the chosen programs' validation F_post and its exact",
+        "sign-flip test, paired by GP seed (the arms share generation 0; n pairs cannot go below 2/2^n).",
         "",
         "| arm | GP seeds | chosen programs (simplified) | search F_post | validation F_post | original | "
         "advantage | verdicts | vs reference: difference, p (seeds), seeds ahead |",
