@@ -10,8 +10,9 @@ import pytest
 from scipy import stats as sps
 
 from revolverl.analysis.aggregate import aggregate, plot_aggregate, task_scores
+from revolverl.analysis.comparison_tables import fmt_ci, markdown
 from revolverl.analysis.stats import paired_permutation_test, seed_permutation_test, seeds_won
-from revolverl.analysis.summary import fmt_ci, markdown, seed_tests, seed_verdict, summarize
+from revolverl.analysis.summary import seed_tests, seed_verdict, summarize
 from revolverl.evaluation.records import RunRecord
 
 

@@ -4,6 +4,7 @@ Plain functions over arrays and files a run wrote; nothing here imports hydra or
 """
 
 from revolverl.analysis.comparison_figure import ComparisonRow, comparison_row, episode_values, plot_comparison
+from revolverl.analysis.comparison_tables import TABLE2_ENVS, TABLE2_METHODS, markdown, table2, table2_column
 from revolverl.analysis.curves import (
     CurveBand,
     align_curves,
@@ -25,17 +26,7 @@ from revolverl.analysis.stats import (
     seed_permutation_test,
     seeds_won,
 )
-from revolverl.analysis.summary import (
-    TABLE2_ENVS,
-    TABLE2_METHODS,
-    episodic_stability,
-    markdown,
-    reward_label,
-    summarize,
-    table2,
-    table2_column,
-    training_curve,
-)
+from revolverl.analysis.summary import episodic_stability, reward_label, summarize, training_curve
 from revolverl.analysis.tac import TAC_METHODS, tac, tac_by_reward
 
 __all__ = [

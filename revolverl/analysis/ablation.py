@@ -16,8 +16,9 @@ from pathlib import Path
 from typing import Any
 
 from revolverl.analysis.chosen import logbook, seed_dirs
+from revolverl.analysis.comparison_tables import fmt_ci
 from revolverl.analysis.stats import paired_permutation_test
-from revolverl.analysis.summary import ci_dict, fmt_ci
+from revolverl.analysis.summary import ci_dict
 
 REFERENCE_MODE = "post"  # the search without F_train: what the paper's "with F_train" is measured against
 

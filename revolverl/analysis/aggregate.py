@@ -34,8 +34,8 @@ from typing import Any
 import numpy as np
 from omegaconf import OmegaConf
 
+from revolverl.analysis.comparison_tables import TABLE2_ENVS, table2_column
 from revolverl.analysis.plots import new_figure, save_figure
-from revolverl.analysis.summary import TABLE2_ENVS, table2_column
 from revolverl.runtime.files import atomic_write_text, write_json
 
 REPS = 2000  # bootstrap replicates of the book's aggregate: intervals to about +-0.01, seconds to compute

@@ -33,9 +33,10 @@ from revolverl.analysis.chosen import (
     short,
 )
 from revolverl.analysis.comparison_figure import comparison_row, episode_values, plot_comparison
+from revolverl.analysis.comparison_tables import markdown, table2
 from revolverl.analysis.plots import plot_curve_panels, plot_tac, plot_violins
 from revolverl.analysis.stats import PERMUTATIONS
-from revolverl.analysis.summary import markdown, summarize, table2
+from revolverl.analysis.summary import summarize
 from revolverl.evaluation.records import RunRecord, read_journal
 from revolverl.rl.curves import THRESHOLD
 from revolverl.runtime.files import atomic_write_text, write_json

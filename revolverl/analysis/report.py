@@ -9,8 +9,8 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
+from revolverl.analysis.comparison_tables import table2
 from revolverl.analysis.gp_plots import plot_generations, plot_tree_sizes
-from revolverl.analysis.summary import table2
 from revolverl.evaluation.records import read_journal
 from revolverl.gp.program import RewardProgram
 from revolverl.runtime.config import check_value
