@@ -6,7 +6,9 @@ the unit of replication and the arms are compared pair by pair: exact sign-flip 
 (:func:`~revolverl.analysis.stats.paired_permutation_test`), which cannot go below ``2 / 2^n`` on ``n``
 seeds. A seed that never reached the level counts as reaching it one generation after its last: a
 censored value, so the test stays exact, and the difference understates the saving of a mode whose
-reference arm never reached the level (and overstates it the other way round).
+reference arm never reached the level (and overstates it the other way round). F_post is each generation's
+best program's by the mode's own fitness (the logbook's ``best_F_post``): under ``total`` the program ranked
+first by F_train + F_post, which need not hold the population's highest F_post.
 """
 
 from __future__ import annotations
@@ -101,7 +103,9 @@ def ablation_lines(level: float, modes: dict[str, dict[str, Any]]) -> list[str]:
     lines = [
         f"## F_train ablation: generations until the best F_post so far reaches {level:g}",
         "",
-        "Mean [95% t-interval] over the GP seeds that reach it; the best F_post of the run over every GP seed.",
+        "F_post is that of each generation's best program by the mode's own fitness (the logbook's `best_F_post`):",
+        "what the search would hand back, not the population's highest F_post. Mean [95% t-interval] over the GP",
+        "seeds that reach the level; the best F_post of the run over every GP seed.",
         "",
         "| fitness.mode | GP seeds | reached | generations to level | best F_post of the run |",
         "| --- | --- | --- | --- | --- |",
