@@ -408,6 +408,17 @@ def test_every_result_config_composes_into_its_plan(name: str):
                 assert all(c["fitness"]["mode"] == arm for c in seeds.values())
     stages = (p.evolves, p.evolved_from, p.ablation, p.compare, p.dqn, p.sb3_dqn)
     assert any(s for s in stages), "a result evolves, compares programs or trains given rewards"
+    # the figures' bands and result.yaml's bounds are the task's metric's, as the committed result recorded them
+    from omegaconf import OmegaConf
+
+    from revolverl import tasks
+
+    bounds = tasks.get(r.env).metric.bounds
+    assert p.bounds == (None if bounds == (None, None) else bounds)
+    assert p.meta["bounds"] == (None if p.bounds is None else list(p.bounds))
+    committed = Path("docs/results") / name / "result.yaml"
+    if committed.is_file():
+        assert OmegaConf.load(committed).get("bounds") == p.meta["bounds"]
     # every PPO stage is eager, so the committed runs regenerate on any machine, and a result's evolves and its
     # comparison train with one learner (the pinned old one, or the default of issue 34's parity)
     trainings = [*p.evolves.values(), *(c for seeds in p.ablation.values() for c in seeds.values()), p.compare]
@@ -422,7 +433,7 @@ def test_a_result_with_an_unknown_key_or_a_bad_value_is_refused_when_planned():
     # the result group has a schema (revolverl.api.result_config): a typo fails before any training
     from _recipes import result_plan
 
-    with pytest.raises(ValueError, match=r"^unknown key result.colour; accepted: \['ablation', 'bounds', "):
+    with pytest.raises(ValueError, match=r"^unknown key result.colour; accepted: \['ablation', 'budget', "):
         result_plan("taxi", ["+result.colour=red"])
     with pytest.raises(ValueError, match=r"^result.evolved='most' is invalid: must be one of \['best', 'all'\]$"):
         result_plan("taxi", ["result.evolved=most"])

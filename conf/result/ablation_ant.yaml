@@ -16,7 +16,6 @@ name: ablation_ant
 env: ant
 budget: "2 modes x 8 GP seeds x 16 programs x 8 generations (population jobs, halving) x 1 seed x 30k frames"
 paper_budget: "2 modes x 50 programs x 100 generations x 10 seeds x 1M frames (Ant, Humanoid)"
-bounds: null
 ablation:
   modes: [total, post]
   gp_seeds: [0, 1, 2, 3, 4, 5, 6, 7]

@@ -13,7 +13,6 @@ name: ablation_hopper
 env: hopper
 budget: "2 modes x 5 GP seeds x 16 programs x 6 generations (population jobs, halving) x 1 seed x 30k frames"
 paper_budget: "2 modes x 50 programs x 100 generations x 10 seeds x 1M frames (Ant, Humanoid)"
-bounds: null
 ablation:
   modes: [total, post]
   gp_seeds: [0, 1, 2, 3, 4]

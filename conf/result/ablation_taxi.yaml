@@ -8,7 +8,6 @@ name: ablation_taxi
 env: taxi
 budget: "2 modes x 5 GP seeds x 16 programs x 6 generations (halving) x 1 seed x 200k frames"
 paper_budget: "2 modes x 50 programs x 100 generations x 10 seeds x 1M frames (Ant, Humanoid)"
-bounds: [0, null]
 ablation:
   modes: [total, post]
   gp_seeds: [0, 1, 2, 3, 4]

@@ -11,7 +11,6 @@ name: blackjack
 env: blackjack
 budget: "evolve 3 GP seeds x 24 programs x 6 generations (halving) x 4 seeds x 100k frames x 200 evaluation hands; comparison 10 seeds x 100k frames x 1000 hands"
 paper_budget: "evolve 50 programs x 100 generations x 10 seeds x 1M frames; comparison 50 seeds x 1M frames"
-bounds: [-1, 1]
 gp_seeds: [0, 1, 2]
 evolve: [experiment=quick, select.top_k=0, gp.pop=24, gp.generations=6, evaluator.batch=12, gp.fidelity.kind=halving,
          fitness.seeds=4, algo.eval_episodes=200, algo.frames=100000, algo.compile=false, +learner=pre_parity]

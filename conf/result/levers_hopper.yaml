@@ -14,7 +14,6 @@ name: levers_hopper
 env: hopper
 budget: "3 arms (plain, seeded, reward_scale) x 3 GP seeds x 16 programs x 4 generations (population jobs, halving) x 1 seed x 30k frames, validation 4 programs + original x 3 seeds x 30k"
 paper_budget: "not in the paper"
-bounds: null
 ablation:
   arms:
     plain: []

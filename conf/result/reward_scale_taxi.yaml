@@ -10,7 +10,6 @@ name: reward_scale_taxi
 env: taxi
 budget: "2 arms (plain, reward_scale) x 3 GP seeds x 24 programs x 6 generations (halving) x 1 seed x 200k frames, validation 4 programs + original x 3 seeds x 200k"
 paper_budget: "not in the paper"
-bounds: [0, null]
 ablation:
   arms:
     plain: []

@@ -13,7 +13,6 @@ env: taxi
 evolved_from: taxi         # the evolved program: docs/results/taxi/evolve/seed*/best_reward.json
 budget: "5 seeds x 100 episodes per reward; PPO 200k frames; our DQN (SB3's settings) 200k frames; SB3 DQN 100k frames"
 paper_budget: "DQN 2M steps"
-bounds: [0, null]
 evolved: best
 labels:
   "expr:-1.0": "-1 per step (the paper's evolved)"

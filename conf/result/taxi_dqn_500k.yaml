@@ -9,7 +9,6 @@ name: taxi_dqn_500k
 env: taxi
 budget: "our DQN (SB3's settings) 6 seeds x 500k frames x 100 episodes, -1.0 only"
 paper_budget: "DQN 500k steps"
-bounds: [0, null]
 labels:
   "expr:-1.0": "-1 per step (the paper's evolved)"
 dqn:

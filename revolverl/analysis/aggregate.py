@@ -11,8 +11,8 @@ seeds. Over the book's tasks (one PPO comparison per environment, the result fol
   same. Its interval: a stratified bootstrap that resamples each reward's seeds within each task,
   independently (rliable's ``StratifiedIndependentBootstrap`` scheme).
 * **IQM** (interquartile mean, ``rliable.metrics.aggregate_iqm``) of each method's per-seed F_post,
-  normalised per task: by the metric's bounds where it has both (``bounds`` in ``result.yaml``:
-  Blackjack [-1, 1], Inverted Pendulum and Inverted Double Pendulum [0, 1]), otherwise min-max
+  normalised per task: by the metric's bounds where it has both (the task's ``Metric.bounds``, which
+  ``result.yaml`` records: Blackjack [-1, 1], Inverted Pendulum and Inverted Double Pendulum [0, 1]), otherwise min-max
   over every reward's per-seed F_post in that task's comparison (0 the worst seed of any reward,
   1 the best). Its interval: a stratified bootstrap resampling each task's seeds.
 * **Different seed counts** (Blackjack 10, the others 5): every seed a task has is used. The

@@ -35,10 +35,10 @@ from revolverl.analysis.aggregate import aggregate_book
 from revolverl.analysis.book import COMPARISONS, JOURNAL, result_figures, table2_book, write_tables
 from revolverl.analysis.chosen import selection_book
 from revolverl.api.compare import compare
-from revolverl.api.config import CompareConfig, EvolveConfig, load
+from revolverl.api.config import CompareConfig, EnvConfig, EvolveConfig, load
 from revolverl.api.evolve import CHECKPOINTS, evolve
 from revolverl.api.result_config import ReproduceConfig
-from revolverl.api.runs import plain
+from revolverl.api.runs import plain, task_of
 from revolverl.runtime.config import structured
 from revolverl.runtime.files import atomic_write_text, write_json
 
@@ -127,7 +127,6 @@ def plan(config: DictConfig, command: str = "") -> ResultPlan:
     env = [f"env={r.env}"]
     meta = OmegaConf.to_container(config.result, resolve=True) | {"command": command}  # the result's own keys
     p = ResultPlan(r.name, Path(cfg.out), Path(cfg.work), meta=meta, evolved=r.evolved, labels=dict(r.labels),
-                   bounds=tuple(r.bounds) if r.bounds else None,
                    evolved_from=Path(cfg.out).parent / r.evolved_from if r.evolved_from else None)  # fmt: skip
     p.evolves = {int(s): stage("config", [*env, *r.evolve, *extra.evolve, f"seed={s}"]) for s in r.gp_seeds}
     for name in COMPARISONS:
@@ -144,7 +143,19 @@ def plan(config: DictConfig, command: str = "") -> ResultPlan:
             arm: {int(s): stage("config", [*base, *over, f"seed={s}"]) for s in a.gp_seeds}
             for arm, over in a.arm_overrides().items()
         }
+    p.bounds = _metric_bounds(p)
+    p.meta["bounds"] = None if p.bounds is None else list(p.bounds)  # result.yaml's: the aggregate normalises by them
     return p
+
+
+def _metric_bounds(p: ResultPlan) -> tuple[float | None, float | None] | None:
+    """The range of the end-goal metric of the task the plan trains on (its figures' bands); None where it has
+    none (:class:`~revolverl.tasks.base.Metric`'s ``bounds``)."""
+    stages = [*p.evolves.values(), *(getattr(p, n) for n in COMPARISONS)]
+    stages += [c for arm in p.ablation.values() for c in arm.values()]
+    first = next((c for c in stages if c is not None), None)
+    bounds = None if first is None else task_of(structured(EnvConfig, first.get("env"), "env")).metric.bounds
+    return None if bounds is None or bounds == (None, None) else tuple(bounds)
 
 
 def _copy(src: Path, dst: Path, names: tuple[str, ...]) -> None:

@@ -70,7 +70,6 @@ class ResultConfig:
         env: the task every stage trains on (``env=`` of each stage).
         budget: our budget, in words (the book's table prints it).
         paper_budget: the paper's budget, in words.
-        bounds: the end-goal metric's range ``[low, high]`` (null for an open end), for the figures.
         gp_seeds: the GP seeds of the evolves.
         evolve: the evolves' overrides, after ``env=<env>``.
         evolved: ``best`` (the best program over the GP seeds joins the comparisons) or ``all`` (each seed's).
@@ -86,7 +85,6 @@ class ResultConfig:
     env: str = "taxi"
     budget: str = ""
     paper_budget: str = ""
-    bounds: list[float | None] | None = None
     gp_seeds: list[int] = field(default_factory=list)
     evolve: list[str] = field(default_factory=list)
     evolved: str = "best"
@@ -99,7 +97,6 @@ class ResultConfig:
 
     def __post_init__(self):
         check_value(self.evolved in EVOLVED, "result.evolved", self.evolved, f"one of {list(EVOLVED)}")
-        check_value(self.bounds is None or len(self.bounds) == 2, "result.bounds", self.bounds, "[low, high] or null")
 
 
 @dataclass

@@ -17,20 +17,27 @@ from revolverl.runtime.files import atomic_write_text
 from revolverl.tasks import Task
 
 
-def make_task(env: EnvConfig, algo: Any) -> Task:
-    """The task of ``env`` (its ``task`` group's, when it defines one), checked against the learner (before any
-    training starts).
+def task_of(env: EnvConfig) -> Task:
+    """The task of ``env``: the registered one of its name, or its ``task`` group's when it defines one.
 
     Raises:
         ValueError: an unknown task, a config-defined one named after a registered task, or any mistake in it.
     """
     if env.task is None:
-        task = tasks.get(env.name, **env.options)
-    elif env.name in tasks.names():
+        return tasks.get(env.name, **env.options)
+    if env.name in tasks.names():
         raise ValueError(f"env.name={env.name!r} is a registered task; a task defined in env.task needs a name "
                          "of its own")  # fmt: skip
-    else:
-        task = tasks.from_spec(env.name, env.task, **env.options)
+    return tasks.from_spec(env.name, env.task, **env.options)
+
+
+def make_task(env: EnvConfig, algo: Any) -> Task:
+    """:func:`task_of` ``env``, checked against the learner (before any training starts).
+
+    Raises:
+        ValueError: as :func:`task_of`, or a task the learner cannot train (e.g. DQN on continuous actions).
+    """
+    task = task_of(env)
     algo.check_task(task)
     return task
 
