@@ -154,8 +154,10 @@ def _metric_bounds(p: ResultPlan) -> tuple[float | None, float | None] | None:
     stages = [*p.evolves.values(), *(getattr(p, n) for n in COMPARISONS)]
     stages += [c for arm in p.ablation.values() for c in arm.values()]
     first = next((c for c in stages if c is not None), None)
-    bounds = None if first is None else task_of(structured(EnvConfig, first.get("env"), "env")).metric.bounds
-    return None if bounds is None or bounds == (None, None) else tuple(bounds)
+    if first is None:
+        return None
+    bounds = tuple(task_of(structured(EnvConfig, first.get("env"), "env")).metric.bounds)
+    return None if bounds == (None, None) else bounds
 
 
 def _copy(src: Path, dst: Path, names: tuple[str, ...]) -> None:
