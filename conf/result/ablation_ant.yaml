@@ -9,8 +9,9 @@
 # The level, 2.0 m forward (F_post of the best program so far), was set from the ant result's search logbooks
 #   of 2026-12-24 before this run (GP seeds 0-2: best F_post 1.40, 1.08 and 1.61 in generation 0; 1.40, 2.06
 #   and 6.64 after 4 generations, 2.0 first reached in generations -, 1 and 2), not from any comparison run.
-# Estimated from the ant result's evolves (2026-12-24: about 1.4 min a generation alone on the 2-core machine):
-#   about 12 min an evolve, 3 1/4 h for the 16. Not run yet.
+# Measured (2026-12-25): about 1h50 of evolves (03:35-05:13, then resumed 05:28-05:41 after the session that ran it
+#   ended; a clean-clone CI ran beside it 04:07-04:32): 4-7 min an evolve alone, up to 13 beside CI, 12.2M frames in
+#   all (the estimate had been 3 1/4 h). The arms ran seed by seed.
 # Budget (paper): 50 programs x 100 generations x 10 seeds x 1M frames per mode, on Ant and Humanoid.
 name: ablation_ant
 env: ant
