@@ -215,6 +215,10 @@ def test_the_metric_kinds(tmp_path):
     assert expr.metric_term(b).tolist() == pytest.approx([0.0, -0.7])
     assert from_spec("r", _env("r", metric={"kind": "success"})["task"]).metric_term(b).tolist() == [1.0, 0.0]
     assert from_spec("r", _env("r", metric={"kind": "original_return"})["task"]).metric_term(b).tolist() == [3.0, -1.0]
+    # the range and the unit reach the task's Metric (the figures' bands and axes)
+    ranged = from_spec("r", _env("r", metric={"kind": "success", "low": 0.0, "high": 1.0, "unit": "successes"})["task"])
+    assert ranged.metric.bounds == (0.0, 1.0) and ranged.metric.axis("F_post") == "F_post (successes)"
+    assert expr.metric.unit == "" and expr.metric.axis("F_post") == "F_post"
 
 
 def test_a_config_task_penalty_makes_no_penalty_its_reward_plus_the_cost():

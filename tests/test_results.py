@@ -24,6 +24,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from revolverl import tasks as task_registry
+from revolverl.analysis import book
 from revolverl.analysis.ablation import generations_to_level
 from revolverl.analysis.aggregate import aggregate, aggregate_markdown, book_tasks
 from revolverl.analysis.book import (
@@ -132,13 +134,21 @@ def test_committed_tables_recompute(folder: Path):
     check_result(folder)
 
 
-def test_a_reported_metric_is_drawn_beside_the_learning_curves(tmp_path: Path):
+def test_a_reported_metric_is_drawn_beside_the_learning_curves(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
     # Bipedal Walker's M is -1 in every episode; the hull distance it reports gets its own violins, per reward
     folder = Path(shutil.copytree(ROOT / "bipedal_walker", tmp_path / "bipedal_walker"))
     for png in folder.glob("*.png"):
         png.unlink()
-    written = {p.name for p in result_figures(folder, (-1.0, 1.0))}
+    drawn, violins = {}, book.plot_violins  # each violin figure's y-axis label: its metric's unit, from the task
+
+    def plot_violins(values, path, **kw):
+        drawn[Path(path).name] = kw["ylabel"]
+        return violins(values, path, **kw)
+
+    monkeypatch.setattr(book, "plot_violins", plot_violins)
+    written = {p.name for p in result_figures(folder, task_registry.get("bipedal_walker"))}
     assert written == {"learning_curves.png", "tac.png", "hull_distance.png"}  # its reward has no penalty terms
+    assert drawn == {"hull_distance.png": "episode hull_distance (Box2D units)"}
 
 
 def test_committed_aggregate_recomputes():
@@ -177,7 +187,7 @@ def tiny_plan(tmp: Path, out: Path | None = None, work: Path | None = None) -> R
             m: {s: evolve | {"seed": s, "fitness": {"seeds": 1, "mode": m}} for s in (0, 1)} for m in ("total", "post")
         },
         labels={"expr:x_velocity": "x velocity"},
-        bounds=(None, None),
+        task=task_registry.get("mock"),
     )
 
 
@@ -411,11 +421,9 @@ def test_every_result_config_composes_into_its_plan(name: str):
     # the figures' bands and result.yaml's bounds are the task's metric's, as the committed result recorded them
     from omegaconf import OmegaConf
 
-    from revolverl import tasks
-
-    bounds = tasks.get(r.env).metric.bounds
-    assert p.bounds == (None if bounds == (None, None) else bounds)
-    assert p.meta["bounds"] == (None if p.bounds is None else list(p.bounds))
+    bounds = task_registry.get(r.env).metric.bounds
+    assert p.task.name == r.env and p.task.metric == task_registry.get(r.env).metric
+    assert p.meta["bounds"] == (None if bounds == (None, None) else list(bounds))
     committed = Path("docs/results") / name / "result.yaml"
     if committed.is_file():
         assert OmegaConf.load(committed).get("bounds") == p.meta["bounds"]

@@ -21,4 +21,5 @@ env:
       description: minus the steps taken to reach the flag (-999 if never)
       low: -999.0          # the range of M (null: unbounded): plots clip their confidence bands to it
       high: 0.0
+      unit: steps          # M's unit on the figures' axes (empty: a pure number)
     penalty: "mul(0.1, mul(ctrl_0, ctrl_0))"   # the control cost inside its reward (no_penalty adds it back)

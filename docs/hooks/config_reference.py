@@ -401,6 +401,10 @@ def _config_tasks() -> list[Any]:
     return out
 
 
+def _unit(metric) -> str:
+    return f", in {markdown_text(metric.unit)}" if metric.unit else ""
+
+
 def render_tasks() -> str:
     """The task reference: every registered task and every task ``conf/env/`` defines, with M and features."""
     from revolverl import tasks
@@ -420,10 +424,10 @@ def render_tasks() -> str:
             f"### `{task.name}` {{ #task-{task.name.replace('_', '-')} }}",
             "",
             f"M: {markdown_text(task.metric.description)} (aggregated by `{task.metric.mode}`, scale "
-            f"{_value(task.metric.scale)}, range {bounds}).",
+            f"{_value(task.metric.scale)}, range {bounds}{_unit(task.metric)}).",
             "",
             *[
-                f"Reported beside M: `{n}`, {markdown_text(m.description)} (aggregated by `{m.mode}`).\n"
+                f"Reported beside M: `{n}`, {markdown_text(m.description)} (aggregated by `{m.mode}`{_unit(m)}).\n"
                 for n, m in task.reported.items()
             ],
             f"Features ({len(task.features)}): {feats}.",

@@ -17,7 +17,13 @@ import numpy as np
 from revolverl.analysis.plots import colors_for, new_figure, save_figure
 
 
-def plot_arms(data: dict[str, Any], path: str | os.PathLike[str], title: str, dpi: int = 120) -> Path:
+def plot_arms(
+    data: dict[str, Any],
+    path: str | os.PathLike[str],
+    title: str,
+    ylabel: str = "F_post on the validation seeds",
+    dpi: int = 120,
+) -> Path:
     """The arms' validated outcomes (:func:`~revolverl.analysis.chosen.arms_validation`'s ``data``) as a PNG.
 
     Examples:
@@ -42,7 +48,7 @@ def plot_arms(data: dict[str, Any], path: str | os.PathLike[str], title: str, dp
         ax.hlines(np.mean(a["validation_F_post"]), x - 0.3, x + 0.3, color="k", lw=2)
     ax.set_xticks(range(len(arms)), list(arms))
     ax.set_xlim(-0.6, len(arms) - 0.4)
-    ax.set_ylabel("F_post on the validation seeds")
+    ax.set_ylabel(ylabel)
     ax.set_title(f"{title}\nfilled: the chosen program; hollow: the original reward; bar: the arm's mean",
                  fontsize="small")  # fmt: skip
     ax.grid(axis="y", alpha=0.3)

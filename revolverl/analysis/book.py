@@ -40,6 +40,7 @@ from revolverl.analysis.summary import summarize
 from revolverl.evaluation.records import RunRecord, read_journal
 from revolverl.rl.curves import THRESHOLD
 from revolverl.runtime.files import atomic_write_text, write_json
+from revolverl.tasks.base import Metric, Task
 
 JOURNAL = "runs.jsonl.gz"  # a comparison's journal in the book: compressed, byte-stable (api.reproduce)
 COMPARISONS = {"compare": "PPO", "dqn": "DQN (ours)", "sb3_dqn": "DQN (stable-baselines3)"}
@@ -212,9 +213,15 @@ def write_tables(folder: str | Path) -> dict[str, Any]:
     return data
 
 
-def result_figures(folder: str | Path, bounds: tuple[float | None, float | None] | None = None) -> list[Path]:
-    """The PNGs of a result folder (learning curves per learner in panels, TAC, penalty violins, ablation)."""
+def result_figures(folder: str | Path, task: Task | None = None) -> list[Path]:
+    """The PNGs of a result folder (learning curves per learner in panels, TAC, penalty violins, ablation).
+
+    ``task`` is the task the result trained on: its metric's bounds clip the bands, and its metrics' units
+    label the axes (none without it).
+    """
     folder = Path(folder)
+    metric, reported_metrics = (task.metric, task.reported) if task is not None else (Metric(), {})
+    bounds = metric.bounds
     labels, data = labels_of(folder), json.loads((folder / "tables.json").read_text())
     loaded = {n: comparison_runs(folder / n) for n in COMPARISONS if n in data}
     env = data.get("env") or data["result"]
@@ -223,7 +230,7 @@ def result_figures(folder: str | Path, bounds: tuple[float | None, float | None]
     rows = {f"{env}: {COMPARISONS[n]}": comparison_row(c["rewards"], runs, labels) for n, (c, runs) in loaded.items()}
     rows = {k: v for k, v in rows.items() if v.main}
     if rows:
-        ylabel = "training fitness M (smoothed over 5 episodes)"
+        ylabel = metric.axis("training fitness M") + ", smoothed over 5 episodes"
         written.append(plot_comparison(rows, folder / "learning_curves.png", bounds=bounds, smooth=5, ylabel=ylabel))
     if "compare" in data:
         tacs = {s["label"]: s["tac"] for s in data["compare"]["rewards"].values()}
@@ -243,7 +250,9 @@ def result_figures(folder: str | Path, bounds: tuple[float | None, float | None]
         # the penalty costs, and each metric the task reports beside M (e.g. Bipedal Walker's hull_distance)
         reported = sorted({name for s in rewards.values() for name in s.get("reported", {})})
         violins = {"control_cost": ("episode control cost", "penalty cost", costs)} if costs else {}
-        violins |= {name: (f"episode {name}", name, episode_values(runs, labels, name)) for name in reported}
+        for name in reported:
+            axis = reported_metrics.get(name, Metric()).axis(f"episode {name}")
+            violins[name] = (axis, name, episode_values(runs, labels, name))
         for stem, (ylabel, what, values) in violins.items():
             written.append(
                 plot_violins(
@@ -256,7 +265,8 @@ def result_figures(folder: str | Path, bounds: tuple[float | None, float | None]
                 )
             )
     if "arms" in data:  # what each arm's search hands back, per GP seed
-        written.append(plot_arms(data["arms"], folder / "arms.png", f"{env}: the arms' validated outcome"))
+        ylabel = metric.axis("F_post on the validation seeds")
+        written.append(plot_arms(data["arms"], folder / "arms.png", f"{env}: the arms' validated outcome", ylabel))
     if "ablation" in data:  # the F_train ablation: the search's progress per mode, best F_post so far
         curves = {}
         for arm in data["ablation"]["modes"]:
@@ -272,7 +282,7 @@ def result_figures(folder: str | Path, bounds: tuple[float | None, float | None]
                 folder / "ablation.png",
                 bounds=bounds,
                 xlabel="generation",
-                ylabel="best F_post so far",
+                ylabel=metric.axis("best F_post so far"),
                 level=data["ablation"]["level"],
             )
         )

@@ -133,10 +133,11 @@ def _plots(out: Path, task: Task, rewards: list[str], runs: list[RunRecord], sum
     ok = [r for r in runs if r.error is None]
     row = comparison_row(rewards, runs, labels)
     if row.main:  # the rewards against the original; without either (baselines only), curves on one axis
-        plot_comparison({task.name: row}, out / "learning_curves.png", bounds=task.metric.bounds)
+        plot_comparison({task.name: row}, out / "learning_curves.png", bounds=task.metric.bounds,
+                        ylabel=task.metric.axis("training fitness M"))  # fmt: skip
     elif row.others:
         plot_learning_curves(row.others, out / "learning_curves.png", title=f"{task.name}: training fitness",
-                             bounds=task.metric.bounds)  # fmt: skip
+                             bounds=task.metric.bounds, ylabel=task.metric.axis("episodic fitness"))  # fmt: skip
     plot_tac({s["label"]: s["tac"] for s in summary.values()}, out / "tac.png", title=f"{task.name}: TAC per reward")
     costs = episode_values(ok, labels, "penalty")
     if task.has_penalty and any(costs.values()):

@@ -41,6 +41,7 @@ from revolverl.api.result_config import ReproduceConfig
 from revolverl.api.runs import plain, task_of
 from revolverl.runtime.config import structured
 from revolverl.runtime.files import atomic_write_text, write_json
+from revolverl.tasks.base import Task
 
 EVOLVE_FILES = (
     "logbook.csv",
@@ -74,7 +75,7 @@ class ResultPlan:
         ablation: arm (a fitness mode, or a named lever) -> GP seed -> the evolve config.
         evolved: ``best`` (the best program over GP seeds) or ``all`` (each seed's) in the comparisons.
         labels: short names of fixed rewards (``expr:-1.0`` -> ``-1 per step``).
-        bounds: the end-goal metric's range, for the figures' bands.
+        task: the task the result trains on (its metrics' ranges and units, for the figures).
         evolved_from: another result's folder whose evolves give the evolved programs (instead of
             ``evolves``: ``taxi_dqn`` compares the programs of ``taxi``).
     """
@@ -90,7 +91,7 @@ class ResultPlan:
     ablation: dict[str, dict[int, dict[str, Any]]] = field(default_factory=dict)
     evolved: str = "best"
     labels: dict[str, str] = field(default_factory=dict)
-    bounds: tuple[float | None, float | None] | None = None
+    task: Task | None = None
     evolved_from: Path | None = None
 
 
@@ -143,21 +144,18 @@ def plan(config: DictConfig, command: str = "") -> ResultPlan:
             arm: {int(s): stage("config", [*base, *over, f"seed={s}"]) for s in a.gp_seeds}
             for arm, over in a.arm_overrides().items()
         }
-    p.bounds = _metric_bounds(p)
-    p.meta["bounds"] = None if p.bounds is None else list(p.bounds)  # result.yaml's: the aggregate normalises by them
+    p.task = _task(p)
+    bounds = None if p.task is None else tuple(p.task.metric.bounds)
+    p.meta["bounds"] = None if bounds in (None, (None, None)) else list(bounds)  # the aggregate normalises by them
     return p
 
 
-def _metric_bounds(p: ResultPlan) -> tuple[float | None, float | None] | None:
-    """The range of the end-goal metric of the task the plan trains on (its figures' bands); None where it has
-    none (:class:`~revolverl.tasks.base.Metric`'s ``bounds``)."""
+def _task(p: ResultPlan) -> Task | None:
+    """The task the plan trains on; None for a plan without stages."""
     stages = [*p.evolves.values(), *(getattr(p, n) for n in COMPARISONS)]
     stages += [c for arm in p.ablation.values() for c in arm.values()]
     first = next((c for c in stages if c is not None), None)
-    if first is None:
-        return None
-    bounds = tuple(task_of(structured(EnvConfig, first.get("env"), "env")).metric.bounds)
-    return None if bounds == (None, None) else bounds
+    return None if first is None else task_of(structured(EnvConfig, first.get("env"), "env"))
 
 
 def _copy(src: Path, dst: Path, names: tuple[str, ...]) -> None:
@@ -322,7 +320,7 @@ def reproduce(plan: ResultPlan, progress: bool = True) -> list[Path]:
                 stage = Path("ablation", mode, f"seed{s}")
                 _evolve_stage(seeds[s], plan.work / stage, out / stage, progress)
     write_tables(out)
-    figures = result_figures(out, plan.bounds)
+    figures = result_figures(out, plan.task)
     book = [table2_book(out.parent), *filter(None, [selection_book(out.parent)])]
     try:  # the aggregate across the book's tasks needs rliable (the dev extra)
         if aggregate_book(out.parent) is not None:

@@ -70,10 +70,20 @@ class Metric:
     description: str = ""
     # the range M can take, (low, high), either None where unbounded: plots clip confidence bands to it
     bounds: tuple[float | None, float | None] = (None, None)
+    unit: str = ""  # M's unit as the figures' axes give it ("m", "steps"); "" for a pure number
 
     def __post_init__(self):
         if self.mode not in METRIC_MODES:
             raise ValueError(f"metric mode {self.mode!r}; accepted: {list(METRIC_MODES)}")
+
+    def axis(self, label: str) -> str:
+        """An axis label for a quantity measured in M's unit: ``label (unit)``, or ``label`` without one.
+
+        Examples:
+            >>> Metric("sum", unit="m").axis("best F_post so far")
+            'best F_post so far (m)'
+        """
+        return f"{label} ({self.unit})" if self.unit else label
 
     def update(self, prev: Any, term: Any, count: Any) -> Any:
         """M after one more step: ``prev`` updated by the step's metric ``term``, ``count`` steps so far, this

@@ -42,7 +42,8 @@ class BipedalWalkerTask(Task):
 
     @property
     def reported(self) -> dict[str, Metric]:
-        return {"hull_distance": Metric("sum", 1.0, "distance the hull travels along x in the episode")}
+        along_x = Metric("sum", 1.0, "distance the hull travels along x in the episode", unit="Box2D units")
+        return {"hull_distance": along_x}
 
     def reported_terms(self, b: StepBatch) -> dict[str, np.ndarray]:
         return {"hull_distance": b.info[HULL_X] - b.info_prev[HULL_X]}

@@ -46,7 +46,7 @@ def cartpole(native: bool = True, **kw) -> Task:
         name="cartpole",
         env_id="CartPole-v1",
         max_episode_steps=500,
-        metric=Metric("sum", 1.0, "steps balanced", (0.0, None)),
+        metric=Metric("sum", 1.0, "steps balanced", (0.0, None), "steps"),
         original_program="1.0",  # +1 on every step, the last one included
         **kw,
     )

@@ -53,6 +53,7 @@ class MetricSpec:
         scale: M is ``scale`` times the aggregate.
         description: what M means, in words (shown in reports).
         low, high: the range M can take (None: unbounded); plots clip confidence bands to it.
+        unit: M's unit as the figures' axes give it (``m``, ``steps``); empty for a pure number.
     """
 
     kind: str = "expression"
@@ -62,6 +63,7 @@ class MetricSpec:
     description: str = ""
     low: float | None = None
     high: float | None = None
+    unit: str = ""
 
     def __post_init__(self):
         if self.kind not in METRIC_KINDS:
@@ -298,7 +300,7 @@ def from_spec(name: str, spec: TaskSpec | Mapping[str, Any], **options: Any) -> 
         name=name,
         env_id=spec.gym_id,
         max_episode_steps=int(limit),
-        metric=Metric(m.aggregate, float(m.scale), m.description or m.expression or m.kind, (m.low, m.high)),
+        metric=Metric(m.aggregate, float(m.scale), m.description or m.expression or m.kind, (m.low, m.high), m.unit),
         env_kwargs=dict(spec.env_kwargs),
         prev_features=spec.prev_features,
         options=dict(options),

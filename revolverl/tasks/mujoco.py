@@ -146,7 +146,7 @@ class MujocoTask(Task):
         return bool(self.penalty_keys)
 
 
-_FORWARD = Metric("sum", 1.0, "distance travelled forward: final x minus initial x of the body")
+_FORWARD = Metric("sum", 1.0, "distance travelled forward: final x minus initial x of the body", unit="m")
 
 
 def physics_options(name: str, kw: dict) -> None:
@@ -265,7 +265,7 @@ def humanoid_standup(derived_blocks: bool = False, **kw) -> Task:
         name="humanoid_standup",
         env_id="HumanoidStandup-v5",
         max_episode_steps=1000,
-        metric=Metric("mean", 1.0, "mean torso height z over the episode"),
+        metric=Metric("mean", 1.0, "mean torso height z over the episode", unit="m"),
         excluded=2,
         info_map=info,
         penalty_keys=("reward_quadctrl", "reward_impact"),

@@ -92,7 +92,9 @@ def taxi(native: bool = True, **kw) -> Task:
         name="taxi",
         env_id="Taxi-v4",
         max_episode_steps=200,
-        metric=Metric("last", 1.0, "time limit minus steps used when the passenger is delivered, else 0", (0.0, None)),
+        metric=Metric(
+            "last", 1.0, "time limit minus steps used when the passenger is delivered, else 0", (0.0, None), "steps"
+        ),
         original_program=_TAXI_ORIGINAL,
         **kw,
     )

@@ -19,3 +19,4 @@ env:
       description: minus the steps taken to reach x >= 1 (-50 if never)
       low: -50.0
       high: 0.0
+      unit: steps              # on the figures' axes
