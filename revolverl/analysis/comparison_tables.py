@@ -103,12 +103,13 @@ def markdown(summary: dict[str, dict[str, Any]], env: str, algo: str, seeds: int
             f"| {fmt_ci(s['stability'], 3)} | {tac_pooled} | {fmt_ci(s['tac_per_seed'], 3)} |"
         )
     if any(s["vs_reference"] for s in summary.values()):
+        floor = f"{seeds} pairs cannot go below {2 / 2 ** int(seeds):.3g}"  # the sign-flip test's smallest p
         lines += [
             "",
             f"Against `{summary[reference]['label']}`, the seed the unit of replication: Δ is the difference of the",
             "means of per-seed F_post; p (seeds) the exact two-sided permutation test over per-seed F_post (every",
             "split of the seeds; the verdict's test); p (paired seeds) the exact sign-flip test over the per-seed",
-            "differences on the seeds both trained on (5 pairs cannot go below 0.0625); seeds won: seeds where the",
+            f"differences on the seeds both trained on ({floor}); seeds won: seeds where the",
             "reward's F_post is higher. p (pooled episodes): every evaluation episode of every seed as one sample,",
             "random permutations; one policy's greedy episodes are near copies, so it overstates the evidence.",
             "",
