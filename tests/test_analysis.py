@@ -372,8 +372,9 @@ def test_comparison_figure_puts_the_question_first_and_the_seeds_beside(tmp_path
     row = comparison_row(["original", "expr:x_velocity", "no_penalty", "lisr"], runs, labels)
     assert list(row.main) == ["original", "evolved: x_velocity"] and list(row.others) == ["no_penalty", "lisr"]
     assert row.finals["lisr"] == [20.0, 21.0, 22.0] and row.reference == "original"
-    out, fig = plot_comparison({"hopper: PPO": row}, tmp_path / "c.png", return_fig=True)
+    out, fig = plot_comparison({"hopper: PPO": row}, tmp_path / "c.png", final_ylabel="F_post (m)", return_fig=True)
     main, other, finals = fig.axes
+    assert finals.get_ylabel() == "F_post (m)" and finals.yaxis.get_label_position() == "right"
     _check_png(out, fig, "training frames", "training fitness M", ["original (n=3)", "evolved: x_velocity (n=3)"])
     assert len(main.collections) == 2  # a band for each of the two
     assert len(other.collections) == 0 and len(other.get_lines()) == 3  # two means and the original's, no band

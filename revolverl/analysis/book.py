@@ -231,7 +231,8 @@ def result_figures(folder: str | Path, task: Task | None = None) -> list[Path]:
     rows = {k: v for k, v in rows.items() if v.main}
     if rows:
         ylabel = metric.axis("training fitness M") + ", smoothed over 5 episodes"
-        written.append(plot_comparison(rows, folder / "learning_curves.png", bounds=bounds, smooth=5, ylabel=ylabel))
+        written.append(plot_comparison(rows, folder / "learning_curves.png", bounds=bounds, smooth=5, ylabel=ylabel,
+                                       final_ylabel=metric.axis("F_post")))  # fmt: skip
     if "compare" in data:
         tacs = {s["label"]: s["tac"] for s in data["compare"]["rewards"].values()}
         written.append(

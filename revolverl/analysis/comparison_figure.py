@@ -91,6 +91,7 @@ def plot_comparison(
     smooth: int = 1,
     bounds: Bounds = None,
     ylabel: str = "training fitness M",
+    final_ylabel: str = "F_post",
     dpi: int = 120,
     return_fig: bool = False,
 ) -> PlotResult:
@@ -104,6 +105,7 @@ def plot_comparison(
         smooth: trailing moving-average window over each seed's episodes (1 = raw).
         bounds: the metric's range; bands are clipped to it.
         ylabel: y-axis label of the curves.
+        final_ylabel: y-axis label of the per-seed finals (on their right).
         dpi: resolution.
         return_fig: also return the figure.
 
@@ -154,11 +156,11 @@ def plot_comparison(
         elif ax_other is not None:
             ax_other.set_axis_off()
         ax_main.set_xlabel("training frames")
-        _finals(ax_final, row.finals, color)
+        _finals(ax_final, row.finals, color, final_ylabel)
     return save_figure(fig, path, dpi, return_fig)
 
 
-def _finals(ax, finals: Mapping[str, Sequence[float]], color: Mapping[str, object]) -> None:
+def _finals(ax, finals: Mapping[str, Sequence[float]], color: Mapping[str, object], ylabel: str) -> None:
     """Each reward's per-seed final F_post as points (spread sideways to stay apart), the mean as a bar."""
     names = list(finals)
     for x, name in enumerate(names):
@@ -176,3 +178,5 @@ def _finals(ax, finals: Mapping[str, Sequence[float]], color: Mapping[str, objec
     ax.set_title("final F_post per seed (bar: mean)")
     ax.grid(axis="y", alpha=0.3)
     ax.yaxis.tick_right()
+    ax.yaxis.set_label_position("right")
+    ax.set_ylabel(ylabel)

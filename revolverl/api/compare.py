@@ -133,8 +133,9 @@ def _plots(out: Path, task: Task, rewards: list[str], runs: list[RunRecord], sum
     ok = [r for r in runs if r.error is None]
     row = comparison_row(rewards, runs, labels)
     if row.main:  # the rewards against the original; without either (baselines only), curves on one axis
+        axis = task.metric.axis
         plot_comparison({task.name: row}, out / "learning_curves.png", bounds=task.metric.bounds,
-                        ylabel=task.metric.axis("training fitness M"))  # fmt: skip
+                        ylabel=axis("training fitness M"), final_ylabel=axis("F_post"))  # fmt: skip
     elif row.others:
         plot_learning_curves(row.others, out / "learning_curves.png", title=f"{task.name}: training fitness",
                              bounds=task.metric.bounds, ylabel=task.metric.axis("episodic fitness"))  # fmt: skip

@@ -145,8 +145,8 @@ def plan(config: DictConfig, command: str = "") -> ResultPlan:
             for arm, over in a.arm_overrides().items()
         }
     p.task = _task(p)
-    bounds = None if p.task is None else tuple(p.task.metric.bounds)
-    p.meta["bounds"] = None if bounds in (None, (None, None)) else list(bounds)  # the aggregate normalises by them
+    bounds = tuple(p.task.metric.bounds) if p.task else (None, None)
+    p.meta["bounds"] = None if bounds == (None, None) else list(bounds)  # the aggregate normalises by them
     return p
 
 
