@@ -211,7 +211,8 @@ def test_taxi_dqn_plans_sb3_dqn_as_a_compare_stage():
     "name, expr",
     [("taxi", "if_float(passenger_in_taxi, sub(taxi_row, prev_taxi_row), mul(destination, -0.5))"),
      ("hopper", "add(x_velocity, mul(-1.0, ctrl_cost))"), ("cartpole", "if_float(action_left, pole_angle, 0.25)"),
-     ("bipedal_walker", "if_float(leg_1_contact, vel_x, mul(hull_angle, -2.0))")],
+     ("bipedal_walker", "if_float(leg_1_contact, vel_x, mul(hull_angle, -2.0))"),
+     ("blackjack", "if_float(action_hit, sub(prev_player_sum, player_sum), dealer_card)")],
 )  # fmt: skip
 def test_wrapper_values_equal_the_task_envs(name, expr):
     """The wrapper's lean step gives the reward, the env's own reward and M of the batched task env's
@@ -231,7 +232,7 @@ def test_wrapper_values_equal_the_task_envs(name, expr):
     wrapped.reset(seed=5)
     wrapped.action_space.seed(0)  # the same actions on every run: each task's episodes end within the steps
     ref.reset()
-    rng, ends = np.random.default_rng(0), 0
+    rng, ended = np.random.default_rng(0), []
     for _ in range(600 if name == "bipedal_walker" else 300):
         continuous = name in ("hopper", "bipedal_walker")
         action = wrapped.action_space.sample() if continuous else int(rng.integers(wrapped.action_space.n))
@@ -244,11 +245,13 @@ def test_wrapper_values_equal_the_task_envs(name, expr):
         assert r == float(want) and np.float32(info["original_reward"]) == float(out.get("reward"))
         assert (term, trunc) == (bool(out.get("terminated")), bool(out.get("truncated")))
         if term or trunc:
+            ended.append(info)
             assert info["episode_fitness"] == float(out.get("episode_fitness"))
             for k in task.reported:  # Bipedal Walker's hull distance
                 assert info[f"episode_{k}"] == float(out.get(f"episode_{k}"))
-            ends += 1
             seed = int(rng.integers(1000))
             wrapped.reset(seed=seed)
             ref.reset(seed=seed)  # gymnasium's reset options reach the reference's env alike
-    assert ends > 0
+    assert ended
+    if name == "blackjack":  # M is the last step's term (+1 win, -1 loss, 0 draw), computed on that step only
+        assert {info["episode_fitness"] for info in ended} - {0.0}

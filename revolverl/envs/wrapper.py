@@ -57,6 +57,9 @@ class EvolvedRewardWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self._sim = GymSim(self.task, 1, 0, torch.device("cpu"), envs=[env])
         self._plan = FeaturePlan(self.task, program.used_features)
         self._metric = self.task.metric
+        # a `last` metric is the final step's term: computed on the step that ends the episode only (two ufuncs
+        # a step on Taxi, a fifth of the wrapper's cost), the same value
+        self._metric_each_step = self._metric.mode != "last"
         discrete = bool(self.task.discrete_actions)
         # the action's buffer, filled in place each step (casts as np.asarray would, ~0.3 us less)
         self._act = np.zeros(1, np.int64) if discrete else np.zeros((1, *env.action_space.shape), np.float32)
@@ -78,7 +81,8 @@ class EvolvedRewardWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self._elapsed[0] += 1  # in place (the step's batch is read here only), on the item: a ufunc costs ~1 us
         b = self._sim.step_batch(act, self._elapsed)
         obs, reward, terminated, truncated, info = self._sim.last[0]
-        self._fitness = self._metric.update(self._fitness, self.task.metric_term(b), self._elapsed)
+        if self._metric_each_step or terminated or truncated:
+            self._fitness = self._metric.update(self._fitness, self.task.metric_term(b), self._elapsed)
         if self._reported:
             terms, metrics = self.task.reported_terms(b), self._reporting
             self._reported = {k: metrics[k].update(v, terms[k], self._elapsed) for k, v in self._reported.items()}
