@@ -9,6 +9,7 @@
 # Budget (ours): 3 arms x 3 GP seeds x 16 programs x 4 generations (population jobs, halving) x 30k frames, then
 #   validation (4 programs + the original x 3 seeds x 30k): the hopper result's evolve budget. Paired by GP seed:
 #   the arms share generation 0's random trees (seeded: its first program is the original instead).
+#   18 min measured (2026-12-24, about 3 of them with tests beside it).
 # Budget (paper): not in the paper (seeding and reward scale are ours).
 name: levers_hopper
 env: hopper

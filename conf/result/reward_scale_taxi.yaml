@@ -5,6 +5,7 @@
 # validation seeds. python recipes/reproduce.py result=reward_scale_taxi
 # Budget (ours): 2 arms x 3 GP seeds x the taxi result's evolve (24 programs x 6 generations, halving, 1 seed x 200k
 #   frames), then validation (4 programs + the original x 3 seeds x 200k).
+#   21 min measured (2026-12-24, about 1 of them with tests beside it).
 # Budget (paper): not in the paper (ours).
 name: reward_scale_taxi
 env: taxi
