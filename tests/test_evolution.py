@@ -364,6 +364,25 @@ def test_report_on_an_evolve_run(evolve_run, tmp_path, capsys):
         assert exit_.value.code == 2 and message in capsys.readouterr().err
 
 
+@shares_the_run
+def test_the_report_gives_fitness_in_the_metrics_unit(evolve_run, tmp_path, monkeypatch):
+    """The hall of fame keeps M's unit, and the report's fitness axis names it (none for older runs)."""
+    from revolverl.analysis import report
+
+    run = tmp_path / "run"
+    shutil.copytree(evolve_run[0], run)
+    fame_path = run / "hall_of_fame.json"
+    fame = json.loads(fame_path.read_text())
+    assert fame["task"] == "mock" and fame["unit"] == tasks.get("mock").metric.unit
+    drawn, plot = [], report.plot_generations
+    monkeypatch.setattr(report, "plot_generations", lambda *a, **k: drawn.append(k["ylabel"]) or plot(*a, **k))
+    fame_path.write_text(json.dumps({**fame, "unit": "m"}))
+    report.evolve_report(run, tmp_path / "report")
+    fame_path.write_text(json.dumps({k: v for k, v in fame.items() if k != "unit"}))  # a run from before the unit
+    report.evolve_report(run, tmp_path / "report")
+    assert drawn == ["fitness (F_total) (m)", "fitness (F_total)"]
+
+
 def test_successive_halving_promotes_the_best_and_resumes_them(tmp_path):
     """gp.fidelity=halving: all new programs train 1/4 of the budget, the best half resume to the full one."""
     from revolverl.evaluation import Fidelity

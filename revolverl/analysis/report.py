@@ -15,6 +15,7 @@ from revolverl.evaluation.records import read_journal
 from revolverl.gp.program import RewardProgram
 from revolverl.runtime.config import check_value
 from revolverl.runtime.files import atomic_write_text
+from revolverl.tasks.base import Metric
 
 
 def _load(run: Path) -> tuple[list[dict], dict, dict]:
@@ -87,7 +88,9 @@ def evolve_report(run: str | Path, out: str | Path | None = None, top: int = 10)
     rows, fame, journal = _load(run)
     out.mkdir(parents=True, exist_ok=True)
     task = fame.get("task", "?")
-    fig_fit = plot_generations(rows, out / "fitness_per_generation.png", title=f"{task}: fitness per generation")
+    ylabel = Metric(unit=fame.get("unit", "")).axis("fitness (F_total)")  # runs before the unit was kept: none
+    fig_fit = plot_generations(rows, out / "fitness_per_generation.png", title=f"{task}: fitness per generation",
+                               ylabel=ylabel)  # fmt: skip
     fig_size = plot_tree_sizes(rows, out / "tree_size_per_generation.png", title=f"{task}: program size per generation")
 
     config = run / "config.yaml"

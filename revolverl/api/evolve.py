@@ -162,7 +162,7 @@ def _reference_lines(best: RewardProgram, result: EvalResult, reference: dict) -
 
 
 def write_outputs(
-    out: Path, evo: Evolution, task: str, results: dict, reference: dict | None = None,
+    out: Path, evo: Evolution, task: Task, results: dict, reference: dict | None = None,
     validation: Validation | None = None,
 ) -> None:  # fmt: skip
     """``logbook.csv``, ``best_reward.json``, ``hall_of_fame.json`` and ``summary.md`` of the state so far.
@@ -177,12 +177,12 @@ def write_outputs(
     if validation is not None:
         extra = {"simplified": best.simplified().to_infix(), "verdict": validation.verdict,
                  "verdict_text": validation.says, "validation": validation.to_dict()}  # fmt: skip
-    best.save(out / "best_reward.json", fitness=fitness, task=task, run=str(out), generation=evo.gen, **extra)
+    best.save(out / "best_reward.json", fitness=fitness, task=task.name, run=str(out), generation=evo.gen, **extra)
     programs = [(RewardProgram(ind, evo.features), ind.fitness.values[0]) for ind in evo.hof]
     hof = [{"expression": str(p), "infix": p.to_infix(), "key": p.key, "fitness": f,
             "fidelity": results[p.key].fidelity if p.key in results else None} for p, f in programs]  # fmt: skip
-    write_json(out / "hall_of_fame.json", {"task": task, "programs": hof})
-    lines = [f"# Evolved rewards for `{task}`", "", f"Generations completed: {evo.gen}", ""]
+    write_json(out / "hall_of_fame.json", {"task": task.name, "unit": task.metric.unit, "programs": hof})
+    lines = [f"# Evolved rewards for `{task.name}`", "", f"Generations completed: {evo.gen}", ""]
     if validation is not None:
         lines += [f"Handed back: `{best.simplified().to_infix()}` (search fitness {fitness:.4g}; advantage over "
                   f"the original reward {advantage_text(validation.best)}).", "",
@@ -301,7 +301,7 @@ def _search(
             stats = evo.step()
             evo.save(out / CHECKPOINTS[0], meta)
             log(stats)
-            write_outputs(out, evo, task.name, evaluator.programs())
+            write_outputs(out, evo, task, evaluator.programs())
             bar.update(1)
             bar.set_postfix(best=f"{stats.best:.4g}", mean=f"{stats.mean:.4g}", hits=stats.cache_hits)
         bar.close()
@@ -325,7 +325,7 @@ def _search(
         if frames is not None:
             frames.close()
     results = evaluator.programs()
-    write_outputs(out, evo, task.name, results, reference, validation)
+    write_outputs(out, evo, task, results, reference, validation)
     best, fitness = chosen(evo, validation)
     summary = {"best_fitness": fitness, "best_reward": best.to_infix(), "generations": evo.gen}
     if validation is not None:
