@@ -131,14 +131,13 @@ def _compare(cfg: CompareConfig, task: Task, rewards: list[str], spec: EvalSpec,
 def _plots(out: Path, task: Task, rewards: list[str], runs: list[RunRecord], summary: dict) -> None:
     labels = {r: reward_label(r) for r in rewards}
     ok = [r for r in runs if r.error is None]
-    row = comparison_row(rewards, runs, labels)
+    row, axis = comparison_row(rewards, runs, labels), task.metric.axis
     if row.main:  # the rewards against the original; without either (baselines only), curves on one axis
-        axis = task.metric.axis
         plot_comparison({task.name: row}, out / "learning_curves.png", bounds=task.metric.bounds,
                         ylabel=axis("training fitness M"), final_ylabel=axis("F_post"))  # fmt: skip
     elif row.others:
         plot_learning_curves(row.others, out / "learning_curves.png", title=f"{task.name}: training fitness",
-                             bounds=task.metric.bounds, ylabel=task.metric.axis("episodic fitness"))  # fmt: skip
+                             bounds=task.metric.bounds, ylabel=axis("episodic fitness"))  # fmt: skip
     plot_tac({s["label"]: s["tac"] for s in summary.values()}, out / "tac.png", title=f"{task.name}: TAC per reward")
     costs = episode_values(ok, labels, "penalty")
     if task.has_penalty and any(costs.values()):
