@@ -304,6 +304,9 @@ def main() -> None:
                 ok = [g for g, r in zip(got, rounds, strict=True) if r["valid"]]
                 print(f"  {name}: {', '.join(f'{g:.2f}x' for g in got)}; valid rounds {len(ok)} of {len(got)}"
                       + (f", median {np.median(ok):.2f}x, min {min(ok):.2f}x" if ok else ""))  # fmt: skip
+        if "ceiling" in rounds[0]:
+            ceilings = ", ".join(f"{r['ceiling']:.2f}x" for r in rounds)
+            print(f"  ceiling (bare mj_step on the cores / SB3): {ceilings}")
     if args.profile:
         timer = PhaseTimer()
         t0 = time.perf_counter()
@@ -335,6 +338,12 @@ def one_round(args: argparse.Namespace, mujoco: bool, sequential: bool, label: s
         if mujoco:
             around_peer += raw_rates(args, 1)
             out["valid"] &= judge("SB3 run", around_peer[:1], around_peer[1:])
+            # what any learner could reach on these cores if its whole time were bare mj_step, in SB3's units:
+            # a ratio target above it cannot be met, and a target's share of it is the raw-physics share it needs
+            cores = os.cpu_count() or 1
+            ceiling = out["ceiling"] = np.mean(around_peer) * cores / peer
+            print(f"ceiling: bare mj_step on {cores} cores at the SB3 run's speed is {ceiling:.2f}x SB3 (a learner "
+                  f"doing only physics); R x SB3 needs R / {ceiling:.2f} of the raw rate")  # fmt: skip
     if sequential and args.sequential_runs > 0:
         seq = sequential_fps(args, args.sequential_runs)
         print(f"RevolveRL ppo.train, sequential: {seq:9.0f} frames/s  ({args.sequential_runs} runs)")
