@@ -331,6 +331,7 @@ def one_round(args: argparse.Namespace, mujoco: bool, sequential: bool, label: s
     # this VM's speed drifts by 20-60% within minutes, so a span's share is taken against the probes around it,
     # and a span whose probes moved more than DRIFT is judged invalid
     out: dict = {"valid": True}
+    cores = os.cpu_count() or 1
     if args.sb3:
         around_peer = raw_rates(args, 1) if mujoco else []
         peer = out["peer"] = sb3_fps(args, args.sequential_runs)
@@ -340,7 +341,6 @@ def one_round(args: argparse.Namespace, mujoco: bool, sequential: bool, label: s
             out["valid"] &= judge("SB3 run", around_peer[:1], around_peer[1:])
             # what any learner could reach on these cores if its whole time were bare mj_step, in SB3's units:
             # a ratio target above it cannot be met, and a target's share of it is the raw-physics share it needs
-            cores = os.cpu_count() or 1
             ceiling = out["ceiling"] = np.mean(around_peer) * cores / peer
             print(f"ceiling: bare mj_step on {cores} cores at the SB3 run's speed is {ceiling:.2f}x SB3 (a learner "
                   f"doing only physics); R x SB3 needs R / {ceiling:.2f} of the raw rate")  # fmt: skip
@@ -353,7 +353,6 @@ def one_round(args: argparse.Namespace, mujoco: bool, sequential: bool, label: s
     if mujoco:
         after = after_pop = raw_rates(args, 1)
         out["valid"] &= judge("population", probes, after)
-        cores = os.cpu_count() or 1
         kind = "batched" if simulator_of(task) is MujocoSim else "gymnasium"
         print(f"population at {pop / (np.mean([*probes, *after]) * cores):.1%} of the raw mj_step rate "
               f"(one process's probe x {cores} cores; {kind} physics)")  # fmt: skip
