@@ -1,27 +1,30 @@
 """The per-sub-env physics of a population on one core, in microseconds per env step over N sub-envs.
 
-Three loops over N gymnasium MuJoCo envs (uniform random controls, unhealthy envs reset outside the timing):
-bare ``mj_step(nstep=frame_skip)``; then ``mj_rnePostConstraint`` too; then the readings as
-``MujocoSim._physics`` takes them (Hopper's: x before, qpos, qvel, x after). 8 rounds of 20 steps each.
+One ``MujocoSim`` of N sub-envs on one physics thread (uniform random controls; unhealthy sub-envs reset
+outside the timing), three loops over its sub-envs: bare ``mj_step(nstep=frame_skip)``; then
+``mj_rnePostConstraint`` too; then ``MujocoSim._run_physics`` itself (both, and the readings the task's
+step takes). 8 rounds of 20 steps each.
 
-    python physics_floor.py Hopper-v5 128
+    python physics_floor.py hopper 128
 """
 
 import sys
 import time
 
-import gymnasium as gym
 import mujoco
 import numpy as np
+import torch
 
-ENV, N = (sys.argv[1] if len(sys.argv) > 1 else "Hopper-v5"), (int(sys.argv[2]) if len(sys.argv) > 2 else 128)
-envs = [gym.make(ENV).unwrapped for _ in range(N)]
-for i, e in enumerate(envs):
-    e.reset(seed=i)
-rng = np.random.default_rng(0)
+from revolverl import tasks
+from revolverl.envs.simulators import MujocoSim
+
+task = tasks.get(sys.argv[1] if len(sys.argv) > 1 else "hopper")
+N = int(sys.argv[2]) if len(sys.argv) > 2 else 128
+sim = MujocoSim(task, N, 0, torch.device("cpu"), threads=1)
+sim.reset_envs()
+envs = sim._sims  # the unwrapped gymnasium envs, each with its own MjData
 model = envs[0].model
 lo, hi, fs = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1], envs[0].frame_skip
-qp, qv, x, before = np.empty((N, model.nq)), np.empty((N, model.nv)), np.empty((N, 1)), np.empty((N, 1))
 
 
 def bare(ctrl):
@@ -37,33 +40,19 @@ def rne(ctrl):
         mujoco.mj_rnePostConstraint(e.model, e.data)
 
 
-def full(ctrl):
-    for i, e in enumerate(envs):
-        d = e.data
-        before[i] = d.qpos[:1]
-        d.ctrl[:] = ctrl[i]
-        mujoco.mj_step(e.model, d, nstep=fs)
-        mujoco.mj_rnePostConstraint(e.model, d)
-        qp[i], qv[i], x[i] = d.qpos, d.qvel, d.qpos[:1]
-
-
-def reset_unhealthy():
-    for i, e in enumerate(envs):
-        q = e.data.qpos
-        if not np.isfinite(q).all() or abs(q[2]) > 0.5 or q[1] < 0.7:
-            e.reset(seed=i)
-
-
+rng = np.random.default_rng(0)
 res = {"bare": [], "rne": [], "full": []}
 for _ in range(8):
-    for name, fn in (("bare", bare), ("rne", rne), ("full", full)):
+    for name, fn in (("bare", bare), ("rne", rne), ("full", sim._run_physics)):
         spent = 0.0
         for _ in range(20):
             ctrl = rng.uniform(lo, hi, size=(N, model.nu))
             t0 = time.perf_counter()
             fn(ctrl)
             spent += time.perf_counter() - t0
-            reset_unhealthy()
+            unhealthy = [i for i, e in enumerate(envs) if not getattr(e, "is_healthy", True)]
+            if unhealthy:
+                sim.reset_envs(unhealthy)
         res[name].append(spent / 20 / N * 1e6)
 for name, v in res.items():
     print(f"{name} min {min(v):.1f} med {np.median(v):.1f} us/env-step")
